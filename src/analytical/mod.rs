@@ -1,0 +1,1 @@
+//! Closed-form solutions shared by tests, benches and validation.

@@ -1,0 +1,1 @@
+//! Constitutive laws: bulk elasticity and the GBK mixed-mode cohesive law.
