@@ -188,8 +188,8 @@ def solve_alpha(data, fm, alpha, out_dir, mesh_path, trap_check):
             rows.append((int(data.node_tags[node]), int(data.tri_tags[tri]), data.coords[node, 0],
                          data.coords[node, 1], cen[0], cen[1], uarr[dofs[c, i, 0]], uarr[dofs[c, i, 1]]))
     fx.write_csv(os.path.join(out_dir, f"{tag}_dofs.csv"), prov,
-                 ["one row per node copy (DG1 dof pair): node_tag = Gmsh node tag, element_tag = Gmsh tag of "
-                  "the owning triangle,",
+                 [("one row per node copy (DG1 dof pair): node_tag = Gmsh node tag, element_tag = Gmsh tag of "
+                   "the owning triangle,"),
                   "x, y node (m); cx, cy centroid of the owning triangle (m); ux, uy displacement of that copy (m);",
                   "rows sorted by element_tag, then the triangle's node order in the .msh file"],
                  ["node_tag", "element_tag", "x", "y", "cx", "cy", "ux", "uy"], rows)

@@ -88,7 +88,7 @@ def main():
     t1 = time.perf_counter()
     x, res, bnorm = fx.lu_solve(A, b, "mumps")
     t_solve = time.perf_counter() - t1
-    x2, res2, _ = fx.lu_solve(A, b, "petsc")
+    x2, _, _ = fx.lu_solve(A, b, "petsc")
     uarr = x.getArray().copy()
     diff_solvers = float(np.max(np.abs(uarr - x2.getArray())) / np.max(np.abs(uarr)))
 

@@ -505,8 +505,8 @@ def main():
         "dissipated_beta0_J / _beta1_J: the same for beta = 0 / 1 (all equal GfI per area at full separation);",
         "external_work_J: trapezoid sum of Fy du_y; bulk_energy_J: strain energy; interface_stored_J: int psi t;",
         "cohesive_work_J: int W(g) t; residual_N: 2-norm of the half model's free-dof residual at convergence;",
-        f"points_*: ligament points (of {len(hb.lig_nodes)}) with g0 < g < w (softening), g >= w (open), g < 0 "
-        "(contact)",
+        (f"points_*: ligament points (of {len(hb.lig_nodes)}) with g0 < g < w (softening), g >= w (open), "
+         "g < 0 (contact)"),
     ]
     fx.write_csv(os.path.join(args.out, "tpb_curve.csv"), prov, notes, header, r["rows"])
     fx.write_csv(os.path.join(args.out, "tpb_ligament.csv"), prov,
