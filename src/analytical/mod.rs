@@ -1,1 +1,4 @@
 //! Closed-form solutions shared by tests, benches and validation.
+
+pub mod bar;
+pub mod hondros;
