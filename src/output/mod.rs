@@ -1,1 +1,3 @@
 //! Output writers: VTU/PVD, CSV, figures, summary.
+
+pub mod plot;
