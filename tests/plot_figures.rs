@@ -147,6 +147,8 @@ fn degenerate_but_valid_data_is_drawn() {
         vec![(0.0, 5.0), (1.0, 5.0), (2.0, 5.0)], // zero-width y range
         vec![(3.0, 0.0), (3.0, 1.0)],             // zero-width x range
         vec![(1e-9, 1e-12), (2e-9, 3e-12)],       // tiny values
+        vec![(1e-20, 1e-20), (2e-20, 3e-20)],     // spans below f64::EPSILON
+        vec![(-1e300, 1e300), (1e300, -1e300)],   // huge values
     ] {
         let mut spec = PlotSpec::new("degenerate", "x (m)", "y (m)");
         spec.series = vec![Series::new("s", points.clone(), Style::Line)];

@@ -244,8 +244,10 @@ impl HondrosDisc {
     }
 
     /// `(σ_xx, σ_yy, σ_xy)` (Pa) at `(x, y)` from Hondros' Fourier series, truncated by
-    /// [`Self::series_terms`] (error below `1e-15 |p|` for `r < R (1 − 1e-5)`; on the rim the partial sum of
-    /// [`MAX_SERIES_TERMS`] terms, whose Gibbs error decays like `1/(N δ)` at an angle `δ` from an arc end).
+    /// [`Self::series_terms`]: truncation error below `1e-15 |p|` for `r < R (1 − 1e-5)` (round-off of the
+    /// long sums near the rim is larger, ~1e-12 |p|); on the rim the partial sum of [`MAX_SERIES_TERMS`]
+    /// terms, whose Gibbs error decays like `1/(N δ)` at an angle `δ` from an arc end. Cost: one pass over
+    /// the terms (about 2·10⁶ within `1e-5 R` of the rim, a few hundred at `r < 0.9 R`).
     pub fn field(&self, x: f64, y: f64) -> Result<(f64, f64, f64), HondrosError> {
         let rho = self.point_rho(x, y)?;
         self.field_terms(x, y, Self::series_terms(rho))
