@@ -5,7 +5,14 @@
 pub mod gmsh;
 pub mod interfaces;
 pub mod msh;
+pub mod report;
 
+pub use gmsh::{gmsh_version, mesh_geo, run_gmsh};
+pub use interfaces::{insert_interfaces, InsertRule};
+pub use msh::{parse_msh, read_msh};
+pub use report::{mesh_report, MeshReport};
+
+use std::path::PathBuf;
 
 /// A named physical curve: its 2-node line segments (original node indices).
 #[derive(Clone, Debug, PartialEq)]
@@ -103,4 +110,193 @@ impl LacedMesh {
     pub fn region(&self, name: &str) -> Option<usize> {
         self.regions.iter().position(|r| r == name)
     }
+}
+
+/// Everything that can go wrong while reading, generating or lacing a mesh.
+///
+/// File errors carry the file (`file`, as given by the caller) and the 1-based line number (`line`).
+#[derive(Debug, thiserror::Error)]
+pub enum MeshError {
+    /// The file could not be read.
+    #[error("cannot read {}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The text does not start with `$MeshFormat`.
+    #[error("{file}:{line}: not a Gmsh MSH file (expected `$MeshFormat`)")]
+    NotMsh { file: String, line: usize },
+    /// Binary MSH (file-type 1 in `$MeshFormat`).
+    #[error("{file}:{line}: binary MSH is not supported; save as ASCII (`gmsh -format msh41` without `-bin`, or `Mesh.Binary = 0;`)")]
+    Binary { file: String, line: usize },
+    /// An MSH version other than 4.1 and 2.2.
+    #[error("{file}:{line}: MSH version {version} is not supported; save as 4.1 (`gmsh -format msh41`) or 2.2 (`-format msh22`)")]
+    UnsupportedVersion {
+        file: String,
+        line: usize,
+        version: String,
+    },
+    /// The file ends inside a section (`line` is the last line of the file).
+    #[error("{file}:{line}: file ends inside `${section}` (opened at line {opened}); the file is truncated")]
+    Truncated {
+        file: String,
+        line: usize,
+        section: String,
+        opened: usize,
+    },
+    /// A required section (`$Nodes`, `$Elements`) is missing.
+    #[error("{file}:{line}: no `${section}` section in the file")]
+    MissingSection {
+        file: String,
+        line: usize,
+        section: String,
+    },
+    /// A declared count disagrees with the data (entries in a section, or fields on a line).
+    #[error("{file}:{line}: {what}: expected {expected}, found {found}")]
+    CountMismatch {
+        file: String,
+        line: usize,
+        what: String,
+        expected: usize,
+        found: usize,
+    },
+    /// A field that should be a number is not (or is not finite).
+    #[error("{file}:{line}: {what}: `{text}` is not a valid number")]
+    BadNumber {
+        file: String,
+        line: usize,
+        what: String,
+        text: String,
+    },
+    /// Any other structural problem of the file.
+    #[error("{file}:{line}: {message}")]
+    Malformed {
+        file: String,
+        line: usize,
+        message: String,
+    },
+    /// A node tag defined twice.
+    #[error("{file}:{line}: node tag {tag} is defined twice (first at line {first_line})")]
+    DuplicateNode {
+        file: String,
+        line: usize,
+        tag: u64,
+        first_line: usize,
+    },
+    /// An element refers to a node tag that `$Nodes` does not define.
+    #[error(
+        "{file}:{line}: element {element} refers to node tag {node}, which is not in `$Nodes`"
+    )]
+    MissingNode {
+        file: String,
+        line: usize,
+        element: u64,
+        node: u64,
+    },
+    /// A node with a non-zero z coordinate: the mesh must lie in the plane z = 0.
+    #[error("{file}:{line}: node {node} has z = {z}; czfem meshes are 2-D and must lie in the plane z = 0")]
+    NotPlanar {
+        file: String,
+        line: usize,
+        node: u64,
+        z: f64,
+    },
+    /// An element block refers to an entity that `$Entities` does not list.
+    #[error("{file}:{line}: element block refers to entity (dim {dim}, tag {tag}), which is not in `$Entities`")]
+    UnknownEntity {
+        file: String,
+        line: usize,
+        dim: u8,
+        tag: i64,
+    },
+    /// An element type other than 2-node lines, 3-node triangles and points.
+    #[error("{file}:{line}: element type {code} ({name}) is not supported; mesh with 3-node triangles (first order, `Mesh.ElementOrder = 1`, no recombination)")]
+    UnsupportedElement {
+        file: String,
+        line: usize,
+        code: i64,
+        name: &'static str,
+    },
+    /// The file has no triangles at all.
+    #[error("{file}:{line}: the mesh has no triangles; mesh the surfaces in 2-D (`gmsh -2`)")]
+    NoTriangles { file: String, line: usize },
+    /// Triangles exist but no physical surface is defined (`line`: the first triangle block or element).
+    #[error("{file}:{line}: no physical surface: define the material regions with `Physical Surface(\"name\") = {{...}};` in the .geo file")]
+    NoPhysicalSurface { file: String, line: usize },
+    /// Triangles of a surface that belongs to no physical surface.
+    #[error("{file}:{line}: {count} triangle(s) of surface {entity} belong to no physical surface; add the surface to a `Physical Surface(\"name\")`")]
+    UnassignedTriangles {
+        file: String,
+        line: usize,
+        entity: i64,
+        count: usize,
+    },
+    /// A surface that belongs to several physical surfaces: its region is ambiguous.
+    #[error("{file}:{line}: surface {entity} belongs to several physical surfaces ({}); each triangle needs exactly one region", names.join(", "))]
+    AmbiguousRegion {
+        file: String,
+        line: usize,
+        entity: i64,
+        names: Vec<String>,
+    },
+    /// A triangle of zero (or round-off) area.
+    #[error("{file}:{line}: triangle {element} has zero area (2A = {twice_area:e} m²)")]
+    ZeroArea {
+        file: String,
+        line: usize,
+        element: u64,
+        twice_area: f64,
+    },
+    /// A line or point element of a physical group on a node that belongs to no triangle.
+    #[error("{file}:{line}: element {element} of group \"{group}\" uses node {node}, which belongs to no triangle")]
+    OrphanNode {
+        file: String,
+        line: usize,
+        element: u64,
+        node: u64,
+        group: String,
+    },
+    /// The gmsh program could not be started.
+    #[error("cannot run `{program}`: {source}; install Gmsh with `pip install gmsh` or `apt-get install gmsh` (it must be on PATH)")]
+    GmshNotFound {
+        program: String,
+        #[source]
+        source: std::io::Error,
+    },
+    /// gmsh ran but failed.
+    #[error("gmsh failed on {} ({status}); last lines of its output:\n{output}", geo.display())]
+    GmshFailed {
+        geo: PathBuf,
+        status: String,
+        output: String,
+    },
+    /// gmsh produced a mesh without physical groups.
+    #[error("gmsh meshed {} but the mesh has no physical surface; add `Physical Surface(\"name\") = {{...}};` (and `Physical Curve`s for the boundaries) to the .geo file", geo.display())]
+    GmshNoPhysicalGroups { geo: PathBuf },
+    /// A parameter out of range (e.g. a non-positive mesh size).
+    #[error("invalid {parameter} = {value}: {reason}")]
+    InvalidParameter {
+        parameter: &'static str,
+        value: String,
+        reason: String,
+    },
+    /// A region or curve name that the mesh does not define.
+    #[error("unknown {kind} \"{name}\"; the mesh has: {}", if available.is_empty() { "none".to_string() } else { available.join(", ") })]
+    UnknownGroup {
+        kind: &'static str,
+        name: String,
+        available: Vec<String>,
+    },
+    /// An edge shared by three or more triangles.
+    #[error("non-manifold edge between nodes {} and {} at ({:.6e}, {:.6e}) m: shared by triangles {}, {} and {} (at least)", nodes[0], nodes[1], at[0], at[1], triangles[0], triangles[1], triangles[2])]
+    NonManifoldEdge {
+        nodes: [usize; 2],
+        at: [f64; 2],
+        triangles: [usize; 3],
+    },
+    /// A [`Mesh`] that violates its own invariants (indices out of range, clockwise or overlapping triangles,
+    /// nodes in no triangle, group segments that are not mesh edges).
+    #[error("invalid mesh: {reason}")]
+    InvalidMesh { reason: String },
 }

@@ -1,1 +1,5 @@
 //! Output writers: VTU/PVD, CSV, figures, summary.
+
+pub mod atomic;
+pub mod pvd;
+pub mod vtu;
