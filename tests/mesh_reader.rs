@@ -408,3 +408,55 @@ fn error_messages_explain_the_fix() {
     let binary = malformed("binary.msh").to_string();
     assert!(binary.contains("ASCII"), "{binary}");
 }
+
+mod fuzz {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn base() -> String {
+        std::fs::read_to_string(root().join("tests/data/single_interface_h0.5.msh")).unwrap()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(400))]
+
+        /// Random damage (truncation, lost or repeated lines, garbage tokens) gives an error or a mesh,
+        /// never a panic; a mesh that still parses is consistent.
+        #[test]
+        fn damaged_files_never_panic(
+            op in 0usize..5,
+            at in 0usize..100_000,
+            junk in prop::sample::select(vec!["", "x", "-1", "1e400", "nan", "$End", "$Nodes", "99999", "0", "3", "\"", "1 2 3 4 5"]),
+        ) {
+            let text = base();
+            let mut lines: Vec<String> = text.lines().map(String::from).collect();
+            let n = lines.len();
+            let damaged = match op {
+                0 => text[..at % text.len()].to_string(),
+                1 => { lines.remove(at % n); lines.join("\n") }
+                2 => { let l = lines[at % n].clone(); lines.insert(at % n, l); lines.join("\n") }
+                3 => {
+                    let i = at % n;
+                    let mut f: Vec<&str> = lines[i].split_whitespace().collect();
+                    if f.is_empty() { f.push(junk) } else { let k = (at / n) % f.len(); f[k] = junk; }
+                    lines[i] = f.join(" ");
+                    lines.join("\n")
+                }
+                _ => { lines.insert(at % n, junk.to_string()); lines.join("\n") }
+            };
+            if let Ok(m) = parse_msh(&damaged, "damaged.msh") {
+                prop_assert_eq!(m.triangles.len(), m.triangle_region.len());
+                for t in &m.triangles {
+                    prop_assert!(t.iter().all(|&v| v < m.coords.len()));
+                    prop_assert!(twice_area(&m, *t) > 0.0);
+                }
+                let laced = czfem::mesh::insert_interfaces(&m, &czfem::mesh::InsertRule::All);
+                let acceptable = matches!(
+                    laced,
+                    Ok(_) | Err(MeshError::NonManifoldEdge { .. }) | Err(MeshError::InvalidMesh { .. })
+                );
+                prop_assert!(acceptable);
+            }
+        }
+    }
+}
