@@ -369,10 +369,18 @@ impl<'a> Source<'a> {
             let (i, line) = self.expect_line(&mut body, s, || {
                 ("physical names in `$PhysicalNames`".into(), n, k)
             })?;
-            let mut it = line.splitn(3, char::is_whitespace);
-            let dim = it.next().unwrap_or("");
-            let tag = it.next().unwrap_or("");
-            let rest = it.next().unwrap_or("").trim();
+            // `dim tag "name"`; the name may contain spaces.
+            let (head, rest) = line.split_at(line.find('"').unwrap_or(line.len()));
+            let rest = rest.trim();
+            let f: Vec<&str> = head.split_whitespace().collect();
+            let [dim, tag] = f[..] else {
+                return Err(self.count_mismatch(
+                    i,
+                    "fields before the name in a `$PhysicalNames` line".into(),
+                    2,
+                    f.len(),
+                ));
+            };
             let dim = self.dim(i, dim)?;
             let tag = self.int(i, tag, "physical tag")?;
             let name = rest
@@ -1138,5 +1146,124 @@ impl Builder {
             curves,
             points,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two triangles on one surface, the bottom edge as a named curve, a named point; in MSH 4.1.
+    const SQUARE: &str = "$MeshFormat
+4.1 0 8
+$EndMeshFormat
+$PhysicalNames
+3
+1 5 \"bottom edge\"
+2 7 \"soft rock\"
+0 9 \"corner\"
+$EndPhysicalNames
+$Entities
+1 1 1 0
+1 1 0 0 1 9
+1 0 0 0 1 0 0 1 5 0
+3 0 0 0 1 1 0 1 7 0
+$EndEntities
+$Nodes
+2 4 10 40
+0 1 0 1
+20
+1 0 0
+2 3 1 3
+10
+30
+40
+0 0 0 0.1 0.2
+1 1 0 0.3 0.4
+0 1 0 0.5 0.6
+$EndNodes
+$Elements
+3 4 1 4
+0 1 15 1
+1 20
+1 1 1 1
+2 10 20
+2 3 2 2
+3 10 20 30
+4 10 30 40
+$EndElements
+";
+
+    #[test]
+    fn parses_a_small_41_file() {
+        let m = parse_msh(SQUARE, "square.msh").unwrap();
+        // File order of the nodes: 20, 10, 30, 40.
+        assert_eq!(
+            m.coords,
+            vec![[1.0, 0.0], [0.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
+        );
+        assert_eq!(m.regions, vec!["soft rock"]);
+        // 10 20 30 and 10 30 40 are both counter-clockwise already.
+        assert_eq!(m.triangles, vec![[1, 0, 2], [1, 2, 3]]);
+        assert_eq!(m.curves.len(), 1);
+        assert_eq!(m.curves[0].name, "bottom edge");
+        assert_eq!(m.curves[0].edges, vec![[1, 0]]);
+        assert_eq!(m.points[0].name, "corner");
+        assert_eq!(m.points[0].nodes, vec![0]);
+    }
+
+    #[test]
+    fn tolerates_crlf_and_blank_lines() {
+        let crlf = SQUARE
+            .replace('\n', "\r\n")
+            .replace("$EndNodes", "\r\n$EndNodes");
+        assert_eq!(
+            parse_msh(&crlf, "crlf.msh").unwrap(),
+            parse_msh(SQUARE, "a").unwrap()
+        );
+    }
+
+    #[test]
+    fn parses_22_with_unnamed_groups() {
+        let text = "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n4\n1 0 0 0\n2 1 0 0\n3 1 1 0\n4 0 1 0\n$EndNodes\n\
+                    $Elements\n4\n1 15 2 3 1 1\n2 1 2 4 1 1 2\n3 2 2 6 1 1 2 3\n4 2 2 6 1 1 3 4\n$EndElements\n";
+        let m = parse_msh(text, "v22.msh").unwrap();
+        assert_eq!(m.regions, vec!["2:6"]);
+        assert_eq!(m.curves[0].name, "1:4");
+        assert_eq!(m.points[0].name, "0:3");
+        assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
+    }
+
+    #[test]
+    fn type_names() {
+        assert_eq!(element_type_name(3), "4-node quadrangle");
+        assert_eq!(element_type_name(9), "6-node second-order triangle");
+        assert_eq!(element_type_name(999), "unknown type");
+    }
+
+    #[test]
+    fn bad_physical_name_line() {
+        let text = SQUARE.replace("2 7 \"soft rock\"", "2 7 soft rock");
+        let e = parse_msh(&text, "q.msh").unwrap_err();
+        assert!(matches!(e, MeshError::CountMismatch { line: 7, .. }), "{e}");
+        let text = SQUARE.replace("2 7 \"soft rock\"", "2 7 \"soft rock");
+        let e = parse_msh(&text, "q.msh").unwrap_err();
+        assert!(matches!(e, MeshError::Malformed { line: 7, .. }), "{e}");
+    }
+
+    #[test]
+    fn empty_and_headerless_text() {
+        assert!(matches!(
+            parse_msh("", "e.msh"),
+            Err(MeshError::NotMsh { line: 1, .. })
+        ));
+        assert!(matches!(
+            parse_msh("\n\n$MeshFormat\n", "e.msh"),
+            Err(MeshError::Truncated {
+                line: 3,
+                opened: 3,
+                ..
+            })
+        ));
     }
 }
