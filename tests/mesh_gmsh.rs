@@ -18,7 +18,11 @@ fn mesh_at(name: &str, h: f64, seed: Option<u64>) -> Mesh {
     let (nodes, _elements) = run.reported_counts().expect("gmsh prints its counts");
     // gmsh also counts geometry points that no element uses: the disc's centre (a circle centre).
     let unused = usize::from(name == "brazilian_disc.geo");
-    assert_eq!(mesh.coords.len(), nodes - unused, "{name} h = {h}: gmsh's node count");
+    assert_eq!(
+        mesh.coords.len(),
+        nodes - unused,
+        "{name} h = {h}: gmsh's node count"
+    );
     assert!(run.seconds > 0.0);
     let laced = insert_interfaces(&mesh, &InsertRule::All).unwrap();
     assert_eq!(laced.coords.len(), 3 * mesh.triangles.len());

@@ -86,8 +86,7 @@ fn expected_groups(
     let touched: HashSet<usize> = cuts.iter().flat_map(|&(a, b)| [a, b]).collect();
     let mut label = vec![[usize::MAX; 3]; m.triangles.len()];
     let mut next = 0;
-    for v in 0..n {
-        let ts = &around[v];
+    for (v, ts) in around.iter().enumerate() {
         let mut comp = vec![usize::MAX; ts.len()];
         for s in 0..ts.len() {
             if comp[s] != usize::MAX {
@@ -166,10 +165,9 @@ fn check(m: &Mesh, laced: &LacedMesh, rule: &InsertRule) {
     let cuts = expected_cuts(m, rule);
     let groups = expected_groups(m, rule, &cuts);
     let mut pairs: BTreeMap<usize, usize> = BTreeMap::new();
-    for t in 0..nt {
+    for (t, (tri, group)) in laced.triangles.iter().zip(&groups).enumerate() {
         for k in 0..3 {
-            let c = laced.triangles[t][k];
-            let g = groups[t][k];
+            let (c, g) = (tri[k], group[k]);
             assert_eq!(*pairs.entry(g).or_insert(c), c, "corner ({t}, {k}) copy");
         }
     }
@@ -280,8 +278,7 @@ fn grid(nx: usize, ny: usize, rng: Option<&mut ChaCha8Rng>) -> Mesh {
     let mut triangles = Vec::new();
     let mut triangle_region = Vec::new();
     let mut flips = vec![false; nx * ny];
-    let mut rng = rng;
-    if let Some(r) = rng.as_deref_mut() {
+    if let Some(r) = rng {
         for f in &mut flips {
             *f = r.gen_bool(0.5);
         }

@@ -72,6 +72,8 @@ pub struct BoundaryGroup {
     pub nodes: Vec<usize>,
     /// For curve groups: the boundary segments as copies (both ends belong to the same triangle), oriented
     /// as in the source mesh. Empty for point groups.
+    /// A curve inside the body (e.g. a predefined crack path) lists the copies of its side-A triangle (the
+    /// lower triangle index), see [`interfaces`].
     pub edges: Vec<[usize; 2]>,
     /// `true` for a physical curve, `false` for a physical point.
     pub is_curve: bool,
