@@ -48,10 +48,18 @@ fn disc_200k_read_insert_write() {
         let s = t.elapsed().as_secs_f64();
         writes.push((name, s, std::fs::metadata(&out).unwrap().len()));
     }
+    // gmsh's own timing of the 2-D meshing step, e.g. "Info    : Done meshing 2D (Wall 4.2s, CPU 4.1s)".
+    let mesh2d = run
+        .log
+        .lines()
+        .find_map(|l| l.split("Done meshing 2D (Wall ").nth(1))
+        .and_then(|r| r.split('s').next())
+        .and_then(|s| s.parse::<f64>().ok())
+        .expect("gmsh reports its 2-D meshing time");
     let report = mesh_report(&laced);
     println!("h = {h} m\n{report}");
     println!(
-        "gmsh meshing (whole process): {:.3} s, .msh {:.1} MB",
+        "gmsh: 2-D meshing {mesh2d:.3} s, whole process {:.3} s, .msh {:.1} MB",
         run.seconds,
         msh_bytes as f64 / 1e6
     );

@@ -181,3 +181,17 @@ fn bad_arguments() {
     assert!(matches!(e, MeshError::Io { .. }), "{e}");
     assert!(e.to_string().contains("/nonexistent/specimen.geo"));
 }
+
+#[test]
+fn committed_meshes_are_what_the_geo_files_give() {
+    for name in ["brazilian_disc", "ucs_specimen", "single_interface"] {
+        let fresh = mesh_geo(&geo(&format!("{name}.geo")), None, None).unwrap();
+        let committed = read_msh(&geo(&format!("{name}.msh"))).unwrap();
+        assert!(
+            fresh == committed,
+            "meshes/{name}.msh is stale: regenerate it with \
+             `gmsh meshes/{name}.geo -2 -format msh41 -o meshes/{name}.msh` (gmsh {})",
+            gmsh_version().unwrap_or_default()
+        );
+    }
+}
