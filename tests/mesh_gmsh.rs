@@ -169,6 +169,11 @@ fn geo_without_physical_groups() {
     let e = mesh_geo(&g, None, None).unwrap_err();
     assert!(matches!(e, MeshError::GmshNoPhysicalGroups { .. }), "{e}");
     assert!(e.to_string().contains("Physical Surface"), "{e}");
+    // Physical curves but no physical surface: gmsh writes no triangle at all.
+    let text = std::fs::read_to_string(&g).unwrap() + "Physical Curve(\"edge\") = {1};\n";
+    let g = write_geo(dir.path(), "curves_only.geo", &text);
+    let e = mesh_geo(&g, None, None).unwrap_err();
+    assert!(matches!(e, MeshError::GmshNoPhysicalGroups { .. }), "{e}");
 }
 
 #[test]

@@ -200,9 +200,13 @@ pub fn mesh_geo_with(
     let run = run_gmsh_with(program, geo, size, seed, &out)?;
     match read_msh(&out) {
         Ok(mesh) => Ok((mesh, run)),
-        Err(MeshError::NoPhysicalSurface { .. }) => Err(MeshError::GmshNoPhysicalGroups {
-            geo: geo.to_path_buf(),
-        }),
+        // No physical group at all, or physical groups but none for the surfaces (then gmsh saves no
+        // triangle): either way the fix is a `Physical Surface`.
+        Err(MeshError::NoPhysicalSurface { .. } | MeshError::NoTriangles { .. }) => {
+            Err(MeshError::GmshNoPhysicalGroups {
+                geo: geo.to_path_buf(),
+            })
+        }
         Err(e) => Err(e),
     }
 }

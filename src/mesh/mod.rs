@@ -221,7 +221,7 @@ pub enum MeshError {
         name: &'static str,
     },
     /// The file has no triangles at all.
-    #[error("{file}:{line}: the mesh has no triangles; mesh the surfaces in 2-D (`gmsh -2`)")]
+    #[error("{file}:{line}: the mesh has no triangles; mesh the surfaces in 2-D (`gmsh -2`) and put them in a `Physical Surface` (once any physical group exists, gmsh saves only the elements of physical groups)")]
     NoTriangles { file: String, line: usize },
     /// Triangles exist but no physical surface is defined (`line`: the first triangle block or element).
     #[error("{file}:{line}: no physical surface: define the material regions with `Physical Surface(\"name\") = {{...}};` in the .geo file")]
