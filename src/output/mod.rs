@@ -1,3 +1,6 @@
 //! Output writers: VTU/PVD, CSV, figures, summary.
 
+pub mod atomic;
 pub mod plot;
+pub mod pvd;
+pub mod vtu;
