@@ -1,1 +1,4 @@
 //! Constitutive laws: bulk elasticity and the GBK mixed-mode cohesive law.
+pub mod gbk;
+pub mod softening;
+pub mod spec;

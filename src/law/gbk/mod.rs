@@ -1,0 +1,314 @@
+//! The GBK mixed-mode cohesive law (Gui, Bui & Kodikara 2015, after Cervenka et al. 1998) as pure functions.
+//!
+//! Exactly the law of `/work/shared/model.md`; the choices left open there are documented in
+//! `docs/cohesive_law.md`. Conventions: jump `u = (u_n, u_s)` (m), `u_n > 0` opens; traction `t = (σ, τ)` (Pa),
+//! `σ > 0` tension; stiffnesses Pa/m; energies J/m².
+//!
+//! Use: [`gbk_update`] evaluates the trial (elastic rule at the committed state), returns to the strength
+//! surface if needed and gives the traction, the consistent tangent, the trial state to commit once the global
+//! step converges, and the dissipation increment. The committed state is never changed.
+
+mod error;
+pub mod params;
+mod return_map;
+mod surface;
+mod trial;
+
+use nalgebra::{Matrix2, Vector2};
+use serde::Serialize;
+
+pub use error::LawError;
+pub use params::{minimum_stiffness, GbkParams, SNAP_BACK_MARGIN};
+
+use crate::law::spec::OpenShear;
+use return_map::{return_map, ReturnInput, ReturnKind};
+use surface::yield_value;
+use trial::{elastic_rule, stored_energy};
+
+/// History variables of one integration point (all start at 0).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GbkState {
+    /// Plastic normal jump u_pn (m).
+    pub u_pn: f64,
+    /// Plastic shear jump u_ps (m).
+    pub u_ps: f64,
+    /// Fracture opening at the last inelastic step u_fc ≥ 0 (m).
+    pub u_fc: f64,
+    /// Normal fracture (secant) ratio D ∈ [0, 1].
+    pub d: f64,
+    /// Softening driver κ ≥ 0 (m): path length of the inelastic displacement.
+    pub kappa: f64,
+    /// Σ|Δu_i,n| (m): accumulated normal inelastic displacement (tension-vs-shear classification).
+    pub kappa_n: f64,
+    /// Σ|Δu_i,s| (m): accumulated shear inelastic displacement.
+    pub kappa_s: f64,
+}
+
+/// How a point responded in one update.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Regime {
+    /// No inelastic increment (loading inside the surface, unloading, reloading, contact).
+    Elastic,
+    /// Smooth return on the tensile side (σ ≥ 0), opening-dominated (|Δu_i,n| ≥ |Δu_i,s|), incl. the smooth apex.
+    Tension,
+    /// Smooth return on the tensile side (σ ≥ 0), slip-dominated.
+    Shear,
+    /// Smooth return in compression (σ < 0) with the dilatant flow, cohesion not exhausted.
+    CompressionShear,
+    /// Smooth return in compression with the cohesion exhausted (`c = 0`): pure Coulomb friction.
+    Friction,
+    /// Corner return at the sharp apex `(σt_e, 0)` of the capped surface (`a = 0`, `σt_e > 0`).
+    Corner,
+    /// Corner return at σ = 0 of an open crack: slides at `τ0(κ) > 0` (open_shear = "slide").
+    OpenShear,
+    /// Return to `t = 0`: the crack is fully opened (`σt_e = 0`, open) or both strengths are exhausted.
+    FullySoftened,
+}
+
+impl Regime {
+    /// snake_case name (CSV output).
+    pub fn name(self) -> &'static str {
+        match self {
+            Regime::Elastic => "elastic",
+            Regime::Tension => "tension",
+            Regime::Shear => "shear",
+            Regime::CompressionShear => "compression_shear",
+            Regime::Friction => "friction",
+            Regime::Corner => "corner",
+            Regime::OpenShear => "open_shear",
+            Regime::FullySoftened => "fully_softened",
+        }
+    }
+}
+
+/// Result of one [`gbk_update`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GbkResponse {
+    /// Traction (σ, τ) (Pa).
+    pub traction: Vector2<f64>,
+    /// Consistent tangent ∂t/∂u (Pa/m); generally unsymmetric.
+    pub tangent: Matrix2<f64>,
+    /// Trial state: commit it only when the global step converges.
+    pub state: GbkState,
+    /// Dissipation increment ΔD (J/m²) relative to the committed state (model.md step 6).
+    pub dissipation: f64,
+    /// What happened.
+    pub regime: Regime,
+}
+
+/// Largest |k·u| (Pa) accepted: keeps every square finite.
+const MAX_TRACTION_SCALE: f64 = 1e100;
+
+fn bad(reason: &'static str, q: &GbkState, u: &Vector2<f64>) -> LawError {
+    LawError::BadInput {
+        reason,
+        un: u.x,
+        us: u.y,
+        state: format!("{q:?}"),
+    }
+}
+
+fn check_input(p: &GbkParams, q: &GbkState, u: &Vector2<f64>) -> Result<(), LawError> {
+    if !(u.x.is_finite() && u.y.is_finite()) {
+        return Err(bad("non-finite jump", q, u));
+    }
+    let vals = [q.u_pn, q.u_ps, q.u_fc, q.d, q.kappa, q.kappa_n, q.kappa_s];
+    if !vals.iter().all(|v| v.is_finite()) {
+        return Err(bad("non-finite committed state", q, u));
+    }
+    if !(q.u_fc >= 0.0
+        && (0.0..=1.0).contains(&q.d)
+        && q.kappa >= 0.0
+        && q.kappa_n >= 0.0
+        && q.kappa_s >= 0.0)
+    {
+        return Err(bad(
+            "committed state out of range (need u_fc, kappa ≥ 0 and D in [0, 1])",
+            q,
+            u,
+        ));
+    }
+    let scale = (p.kn * (u.x.abs() + q.u_pn.abs() + q.u_fc)).max(p.ks * (u.y.abs() + q.u_ps.abs()));
+    if !(scale < MAX_TRACTION_SCALE) {
+        return Err(bad("jump too large: k·|u| exceeds 1e100 Pa", q, u));
+    }
+    Ok(())
+}
+
+/// Yield tolerance of the elastic check (Pa): `max(tol_F, 1e-13 |t_tr|, round-off of k·u)`.
+///
+/// The last term, `32 ε (1 + μ) (k_n (|u_n| + |u_pn| + u_fc) + k_s (|u_s| + |u_ps|))`, bounds the
+/// floating-point error of re-evaluating the traction from the jump, so that a converged state re-evaluated
+/// stays elastic even for large jumps.
+pub fn gbk_yield_tolerance(
+    p: &GbkParams,
+    committed: &GbkState,
+    jump: Vector2<f64>,
+    t_tr: Vector2<f64>,
+) -> f64 {
+    let q = committed;
+    let roundoff = 32.0
+        * f64::EPSILON
+        * (1.0 + p.mu)
+        * (p.kn * (jump.x.abs() + q.u_pn.abs() + q.u_fc) + p.ks * (jump.y.abs() + q.u_ps.abs()));
+    p.tol_f.max(1e-13 * t_tr.norm()).max(roundoff)
+}
+
+/// Elastic rule at a frozen state: traction (Pa) and tangent `diag(k_nn, k_s)` (Pa/m).
+pub fn gbk_elastic(
+    p: &GbkParams,
+    state: &GbkState,
+    jump: Vector2<f64>,
+) -> (Vector2<f64>, Matrix2<f64>) {
+    let tr = elastic_rule(p, state, &jump);
+    (tr.t, Matrix2::new(tr.k_nn, 0.0, 0.0, p.ks))
+}
+
+/// One implicit update of the law at jump `jump` (m) from the committed state.
+///
+/// Allocation-free and deterministic; never mutates `committed`. Errors: non-finite or out-of-range input
+/// ([`LawError::BadInput`]) or a failed local return ([`LawError::ReturnFailed`], with the input and state).
+pub fn gbk_update(
+    p: &GbkParams,
+    committed: &GbkState,
+    jump: Vector2<f64>,
+) -> Result<GbkResponse, LawError> {
+    check_input(p, committed, &jump)?;
+    let tr = elastic_rule(p, committed, &jump);
+    let st_n = p.strength(committed.kappa);
+    let f_tr = yield_value(p.mu, tr.t.x, tr.t.y, &st_n);
+    if f_tr <= gbk_yield_tolerance(p, committed, jump, tr.t) {
+        return Ok(GbkResponse {
+            traction: tr.t,
+            tangent: Matrix2::new(tr.k_nn, 0.0, 0.0, p.ks),
+            state: *committed,
+            dissipation: 0.0,
+            regime: Regime::Elastic,
+        });
+    }
+    let open = p.open_shear == OpenShear::Slide && tr.g > 0.0;
+    let inp = ReturnInput {
+        kappa_n: committed.kappa,
+        t_tr: tr.t,
+        k_nn: tr.k_nn,
+        open,
+        f_tr,
+    };
+    let ret = return_map(p, &inp).map_err(|reason| LawError::ReturnFailed {
+        reason,
+        un: jump.x,
+        us: jump.y,
+        st: tr.t.x,
+        tt: tr.t.y,
+        state: format!("{committed:?}"),
+    })?;
+    let t = ret.t;
+    // inelastic increment Δu_i = K⁻¹(t_tr − t) (= Δλ m̂ at convergence; exact for the bookkeeping)
+    let du = Vector2::new((tr.t.x - t.x) / p.kn, (tr.t.y - t.y) / p.ks);
+
+    let mut s = *committed;
+    if ret.tensile {
+        s.u_fc = (tr.u_f + (1.0 - p.beta) * du.x).max(0.0);
+        s.u_pn += p.beta * du.x;
+    } else if tr.u_f > 0.0 {
+        // σ < 0 from an open trial (open_shear = "dilatant" only): the crack closed in the step
+        s.u_pn = jump.x - t.x / p.kn;
+        s.u_fc = (committed.u_fc - tr.u_f).max(0.0);
+    } else {
+        s.u_pn += du.x;
+    }
+    s.u_ps += du.y;
+    s.kappa = committed.kappa + ret.dlam;
+    s.kappa_n += du.x.abs();
+    s.kappa_s += du.y.abs();
+    let g = jump.x - s.u_pn;
+    if g > 0.0 {
+        s.d = s.d.max(s.u_fc / g).min(1.0);
+    }
+
+    let dissipation = stored_energy(p, committed, &jump)
+        - stored_energy(p, &s, &jump)
+        - 0.5 * (p.kn * du.x * du.x + p.ks * du.y * du.y);
+
+    let regime = match ret.kind {
+        ReturnKind::Apex => {
+            if t.x == 0.0 {
+                Regime::FullySoftened
+            } else {
+                Regime::Corner
+            }
+        }
+        ReturnKind::OpenCorner => {
+            if t.y == 0.0 {
+                Regime::FullySoftened
+            } else {
+                Regime::OpenShear
+            }
+        }
+        ReturnKind::Smooth => {
+            if ret.tensile {
+                if du.x.abs() >= du.y.abs() {
+                    Regime::Tension
+                } else {
+                    Regime::Shear
+                }
+            } else if ret.strength.c == 0.0 {
+                Regime::Friction
+            } else {
+                Regime::CompressionShear
+            }
+        }
+    };
+    Ok(GbkResponse {
+        traction: t,
+        tangent: ret.tangent,
+        state: s,
+        dissipation,
+        regime,
+    })
+}
+
+/// Stored energy ψ(u; q) (J/m²) of the elastic rule at state `state` (model.md).
+pub fn gbk_stored_energy(p: &GbkParams, state: &GbkState, jump: Vector2<f64>) -> f64 {
+    stored_energy(p, state, &jump)
+}
+
+/// Yield function F(t, κ) = sqrt(τ² + a²) − (c − μσ) (Pa); ≤ 0 inside.
+pub fn gbk_yield(p: &GbkParams, t: Vector2<f64>, kappa: f64) -> f64 {
+    yield_value(p.mu, t.x, t.y, &p.strength(kappa))
+}
+
+/// Softening measure in [0, 1]: `1 − max(σt(κ)/σt0, c(κ)/c0)` — 0 intact, 1 only when both the tensile
+/// strength and the cohesion are exhausted (a Mode-I crack that still has cohesion in compression stays < 1).
+pub fn gbk_damage(p: &GbkParams, state: &GbkState) -> f64 {
+    let rt = p.tensile_strength(state.kappa) / p.sigma_t0;
+    let rc = p.cohesion(state.kappa) / p.c0;
+    (1.0 - rt.max(rc)).clamp(0.0, 1.0)
+}
+
+/// Tensile softening measure `1 − σt_e(κ)/σt_e(0)` in [0, 1]: 1 when an open crack carries no traction.
+pub fn gbk_tension_damage(p: &GbkParams, state: &GbkState) -> f64 {
+    let e0 = p.effective_tensile_strength(0.0);
+    (1.0 - p.effective_tensile_strength(state.kappa) / e0).clamp(0.0, 1.0)
+}
+
+/// Both σt and c at 0 (end of law) or [`gbk_damage`] ≥ 1 − 1e-9.
+pub fn gbk_fully_cracked(p: &GbkParams, state: &GbkState) -> bool {
+    (p.tensile_strength(state.kappa) == 0.0 && p.cohesion(state.kappa) == 0.0)
+        || gbk_damage(p, state) >= 1.0 - 1e-9
+}
+
+/// Output code for the interface `mode` field: 0 intact, ±1 softening, ±2 fully cracked; positive when the
+/// accumulated inelastic displacement is opening-dominated (`kappa_n ≥ kappa_s`), negative when slip-dominated.
+pub fn gbk_mode(p: &GbkParams, state: &GbkState) -> i8 {
+    if state.kappa <= 0.0 {
+        return 0;
+    }
+    let m = if gbk_fully_cracked(p, state) { 2 } else { 1 };
+    if state.kappa_n >= state.kappa_s {
+        m
+    } else {
+        -m
+    }
+}

@@ -1,0 +1,209 @@
+//! Strength surface, softening of the strengths and dilatancy of the GBK law (model.md).
+//!
+//! `F(σ, τ, κ) = sqrt(τ² + a²) − (c − μσ)`, `σt_e = min(σt, c/μ)`, `a = c − μσt_e` (exactly 0 with the cap).
+
+use super::params::GbkParams;
+
+/// Strengths at one κ with their right-sided κ-derivatives (per m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Strength {
+    /// Cohesion c (Pa) and dc/dκ.
+    pub c: f64,
+    pub dc: f64,
+    /// Effective tensile strength σt_e = min(σt, c/μ) (Pa) and its slope.
+    pub ste: f64,
+    pub dste: f64,
+    /// Hyperbola parameter a = c − μσt_e ≥ 0 (Pa) and its slope; both exactly 0 when the cap acts.
+    pub a: f64,
+    pub da: f64,
+}
+
+impl Strength {
+    /// Shear strength at σ = 0: `τ0 = sqrt(c² − a²) = sqrt(μσt_e(2c − μσt_e))` (Pa).
+    pub fn tau0(&self) -> f64 {
+        ((self.c - self.a) * (self.c + self.a)).max(0.0).sqrt()
+    }
+    /// dτ0/dκ (right-sided; 0 where τ0 = 0).
+    pub fn dtau0(&self) -> f64 {
+        let t0 = self.tau0();
+        if t0 > 0.0 {
+            (self.c * self.dc - self.a * self.da) / t0
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Dilatancy factor γ with its partial derivatives.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Gamma {
+    pub g: f64,
+    pub ds: f64,
+    pub dk: f64,
+}
+
+impl GbkParams {
+    /// σt(κ) (Pa).
+    pub fn tensile_strength(&self, kappa: f64) -> f64 {
+        self.softening.value(self.sigma_t0, self.gf_i, kappa)
+    }
+
+    /// c(κ) (Pa).
+    pub fn cohesion(&self, kappa: f64) -> f64 {
+        self.softening.value(self.c0, self.gf_ii, kappa)
+    }
+
+    /// σt_e(κ) = min(σt, c/μ) (Pa): the apex of the surface.
+    pub fn effective_tensile_strength(&self, kappa: f64) -> f64 {
+        self.strength(kappa).ste
+    }
+
+    /// τ0(κ): shear strength at σ = 0 (Pa).
+    pub fn shear_strength_at_zero(&self, kappa: f64) -> f64 {
+        self.strength(kappa).tau0()
+    }
+
+    /// Dilatancy factor γ(σ, κ) of the flow `m = (γμ, τ/R)` (model.md, "Flow"); 1 for σ ≥ 0.
+    pub fn dilatancy_factor(&self, sigma: f64, kappa: f64) -> f64 {
+        self.gamma(sigma, kappa, false).g
+    }
+
+    pub(crate) fn strength(&self, kappa: f64) -> Strength {
+        let s = self.softening;
+        let c = s.value(self.c0, self.gf_ii, kappa);
+        let dc = s.slope(self.c0, self.gf_ii, kappa);
+        let st = s.value(self.sigma_t0, self.gf_i, kappa);
+        let dst = s.slope(self.sigma_t0, self.gf_i, kappa);
+        if c <= self.mu * st {
+            Strength {
+                c,
+                dc,
+                ste: c / self.mu,
+                dste: dc / self.mu,
+                a: 0.0,
+                da: 0.0,
+            }
+        } else {
+            Strength {
+                c,
+                dc,
+                ste: st,
+                dste: dst,
+                a: c - self.mu * st,
+                da: dc - self.mu * dst,
+            }
+        }
+    }
+
+    /// γ(σ, κ); `associated` forces γ = 1 (flow of an open crack under [`OpenShear::Slide`]).
+    ///
+    /// [`OpenShear::Slide`]: crate::law::spec::OpenShear::Slide
+    pub(crate) fn gamma(&self, sigma: f64, kappa: f64, associated: bool) -> Gamma {
+        if associated || sigma >= 0.0 {
+            return Gamma {
+                g: 1.0,
+                ds: 0.0,
+                dk: 0.0,
+            };
+        }
+        let r1 = sigma / self.sigma_dil;
+        let (a, da) = if r1 < 1.0 {
+            (1.0 - r1, -1.0 / self.sigma_dil)
+        } else {
+            (0.0, 0.0)
+        };
+        let r2 = sigma / self.sigma_b;
+        let (mm, dmm) = if r2 < 1.0 {
+            (r2, 1.0 / self.sigma_b)
+        } else {
+            (1.0, 0.0)
+        };
+        let (psi, dpsi) = if kappa < self.u_dil {
+            (1.0 - kappa / self.u_dil, -1.0 / self.u_dil)
+        } else {
+            (0.0, 0.0)
+        };
+        let b = 1.0 - (1.0 - psi) * mm;
+        let db_ds = -(1.0 - psi) * dmm;
+        let db_dk = dpsi * mm;
+        Gamma {
+            g: a * b,
+            ds: da * b + a * db_ds,
+            dk: a * db_dk,
+        }
+    }
+}
+
+/// `F(t, κ)` with the strengths already evaluated (Pa).
+pub(crate) fn yield_value(mu: f64, sigma: f64, tau: f64, s: &Strength) -> f64 {
+    tau.hypot(s.a) - (s.c - mu * sigma)
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::law::gbk::GbkParams;
+    use crate::law::softening::Softening;
+    use crate::law::spec::CohesiveSpec;
+
+    fn params(edit: impl Fn(&mut CohesiveSpec)) -> GbkParams {
+        let mut s = CohesiveSpec::sr1();
+        edit(&mut s);
+        GbkParams::new(&s, 1e14, 1e14).unwrap()
+    }
+
+    #[test]
+    fn surface_shape() {
+        let p = params(|_| {});
+        let s = p.strength(0.0);
+        assert_eq!(s.ste, 2e6);
+        assert!((s.a - (6e6 - p.mu() * 2e6)).abs() < 1e-6);
+        // apex on the surface, τ0 on the surface, Mohr–Coulomb asymptote
+        assert!(super::yield_value(p.mu(), s.ste, 0.0, &s).abs() < 1e-9);
+        assert!(super::yield_value(p.mu(), 0.0, s.tau0(), &s).abs() < 1e-9);
+        let t0 = (p.mu() * 2e6 * (2.0 * 6e6 - p.mu() * 2e6)).sqrt();
+        assert!((s.tau0() - t0).abs() < 1e-6);
+        let far = -1e12;
+        let tau = ((6e6 - p.mu() * far).powi(2) - s.a * s.a).sqrt();
+        assert!(super::yield_value(p.mu(), far, tau, &s).abs() < 1e-3);
+    }
+
+    #[test]
+    fn cap_and_slopes() {
+        let p = params(|s| {
+            s.c0 = 1e6;
+            s.gf_ii = 100.0;
+        });
+        let s = p.strength(0.0);
+        assert_eq!(s.a, 0.0);
+        assert!((s.ste - 1e6 / p.mu()).abs() < 1e-6);
+        // right-sided derivatives of the strength functions match forward differences
+        let p = params(|s| s.softening = Softening::Exponential);
+        for k in [0.0, 3e-6, 2e-5, 1e-4] {
+            let h = 1e-12;
+            let (a, b) = (p.strength(k), p.strength(k + h));
+            assert!(((b.a - a.a) / h - a.da).abs() < 1e-4 * a.da.abs().max(1e6));
+            assert!(((b.ste - a.ste) / h - a.dste).abs() < 1e-4 * a.dste.abs().max(1e6));
+            assert!(
+                ((b.tau0() - a.tau0()) / h - a.dtau0()).abs() < 1e-4 * a.dtau0().abs().max(1e6)
+            );
+        }
+    }
+
+    #[test]
+    fn dilatancy_factor() {
+        let p = params(|_| {});
+        assert_eq!(p.dilatancy_factor(1e6, 0.0), 1.0);
+        assert_eq!(p.dilatancy_factor(0.0, 1.0), 1.0);
+        // continuous at σ = 0, zero beyond σ_dil, full below σ_b only while κ < u_dil
+        assert!((p.dilatancy_factor(-1e-3, 1.0) - 1.0).abs() < 1e-6);
+        assert_eq!(p.dilatancy_factor(-7e6, 0.0), 0.0);
+        assert!((p.dilatancy_factor(-3e6, 0.0) - 0.5).abs() < 1e-12);
+        assert_eq!(p.dilatancy_factor(-3e6, 1.0), 0.0);
+        let g = p.gamma(-0.1e6, 0.5 * p.u_dil(), false);
+        let h = 1.0;
+        let gs = p.gamma(-0.1e6 + h, 0.5 * p.u_dil(), false);
+        assert!(((gs.g - g.g) / h - g.ds).abs() < 1e-9);
+        let gk = p.gamma(-0.1e6, 0.5 * p.u_dil() + 1e-12, false);
+        assert!(((gk.g - g.g) / 1e-12 - g.dk).abs() < 1e-3 * g.dk.abs());
+    }
+}
