@@ -1,1 +1,2 @@
 //! Closed-form solutions shared by tests, benches and validation.
+pub mod single_interface;

@@ -1,4 +1,5 @@
 //! Constitutive laws: bulk elasticity and the GBK mixed-mode cohesive law.
 pub mod gbk;
+pub mod path;
 pub mod softening;
 pub mod spec;

@@ -21,6 +21,7 @@ pub use error::LawError;
 pub use params::{minimum_stiffness, GbkParams, SNAP_BACK_MARGIN};
 
 use crate::law::spec::OpenShear;
+pub(crate) use return_map::find_root as find_root_bracketed;
 use return_map::{return_map, ReturnInput, ReturnKind};
 use surface::yield_value;
 use trial::{elastic_rule, stored_energy};
@@ -42,6 +43,9 @@ pub struct GbkState {
     pub kappa_n: f64,
     /// Σ|Δu_i,s| (m): accumulated shear inelastic displacement.
     pub kappa_s: f64,
+    /// The crack faces are apart at the jump of this state (fracture opening `u_f > 0`). Set by every update,
+    /// elastic ones included; under `open_shear = "slide"` the next step of an open crack has no dilatancy.
+    pub open: bool,
 }
 
 /// How a point responded in one update.
@@ -182,12 +186,15 @@ pub fn gbk_update(
         return Ok(GbkResponse {
             traction: tr.t,
             tangent: Matrix2::new(tr.k_nn, 0.0, 0.0, p.ks),
-            state: *committed,
+            state: GbkState {
+                open: tr.u_f > 0.0,
+                ..*committed
+            },
             dissipation: 0.0,
             regime: Regime::Elastic,
         });
     }
-    let open = p.open_shear == OpenShear::Slide && tr.g > 0.0;
+    let open = p.open_shear == OpenShear::Slide && committed.open;
     let inp = ReturnInput {
         kappa_n: committed.kappa,
         t_tr: tr.t,
@@ -226,6 +233,7 @@ pub fn gbk_update(
     if g > 0.0 {
         s.d = s.d.max(s.u_fc / g).min(1.0);
     }
+    s.open = elastic_rule(p, &s, &jump).u_f > 0.0;
 
     let dissipation = stored_energy(p, committed, &jump)
         - stored_energy(p, &s, &jump)

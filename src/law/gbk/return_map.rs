@@ -3,7 +3,7 @@
 //! Unknowns `(σ, w = |τ|, Δλ)` with `sign τ = sign τ_tr` (the shear equation keeps the sign). Three return
 //! types, tried in this order:
 //! 1. **apex corner** (only where `a(κ_n + Δλ) = 0`): `t = (σt_e, 0)`, `Δλ = |K⁻¹(t_tr − t)|`;
-//! 2. **open corner** (open trial under `open_shear = "slide"`): `t = (0, ±τ0)`, `Δλ = |K⁻¹(t_tr − t)|`;
+//! 2. **open corner** (committed crack open under `open_shear = "slide"`, σ_tr ≥ 0): `t = (0, ±τ0)`, `Δλ = |K⁻¹(t_tr − t)|`;
 //! 3. **smooth return**: Newton on the 3×3 system, with a bracketed fallback that parametrises the surface by
 //!    `w` (monotone shear equation, bisected) and brackets `Δλ` on the normal equation.
 //!
@@ -12,7 +12,7 @@
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 use super::params::GbkParams;
-use super::surface::Strength;
+use super::surface::{Flow, Strength};
 
 /// Which return was taken.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -123,7 +123,8 @@ pub(crate) struct ReturnInput {
     pub t_tr: Vector2<f64>,
     /// Normal trial tangent k_nn (Pa/m).
     pub k_nn: f64,
-    /// Open trial under `open_shear = "slide"`.
+    /// The committed crack was open (faces apart, `u_f > 0`) under `open_shear = "slide"`: no dilatancy in
+    /// this step (γ = 0 for σ < 0) and the σ = 0 corner.
     pub open: bool,
     /// Yield value of the trial (Pa, > 0).
     pub f_tr: f64,
@@ -131,26 +132,29 @@ pub(crate) struct ReturnInput {
 
 pub(crate) fn return_map(p: &GbkParams, inp: &ReturnInput) -> Result<Returned, String> {
     let s = if inp.t_tr.y < 0.0 { -1.0 } else { 1.0 };
-    if let Some(r) = apex_corner(p, inp, s) {
+    if let Some(r) = apex_corner(p, inp) {
         return Ok(r);
     }
-    if inp.open {
-        if let Some(r) = open_corner(p, inp, s) {
-            return Ok(r);
-        }
-        let sol = smooth(p, inp, s, true)?;
-        if sol.t.x >= -residual_tolerance(p, inp) {
-            let mut sol = sol;
-            sol.tensile = true;
-            return Ok(sol);
-        }
-        Err(format!(
-            "open trial: the tensile-side return lands at sigma = {:e} Pa < 0 and the sigma = 0 corner was rejected",
-            sol.t.x
-        ))
-    } else {
-        smooth(p, inp, s, false)
+    if !inp.open {
+        return smooth(p, inp, s, Flow::Dilatant);
     }
+    if inp.t_tr.x < 0.0 {
+        // closing in this step: slides at σ = σ_tr without riding up
+        return smooth(p, inp, s, Flow::Slip);
+    }
+    if let Some(r) = open_corner(p, inp, s) {
+        return Ok(r);
+    }
+    let sol = smooth(p, inp, s, Flow::Associated)?;
+    if sol.t.x >= -residual_tolerance(p, inp) {
+        let mut sol = sol;
+        sol.tensile = true;
+        return Ok(sol);
+    }
+    Err(format!(
+        "open crack: the tensile-side return lands at sigma = {:e} Pa < 0 and the sigma = 0 corner was rejected",
+        sol.t.x
+    ))
 }
 
 /// Tolerance on the residuals of the return (Pa).
@@ -165,7 +169,7 @@ fn dir_row(p: &GbkParams, k_nn: f64, d: &Vector2<f64>) -> (f64, f64) {
 }
 
 /// Corner at the sharp apex `(σt_e, 0)` where `a = 0` (tension cap, or both strengths exhausted).
-fn apex_corner(p: &GbkParams, inp: &ReturnInput, _s: f64) -> Option<Returned> {
+fn apex_corner(p: &GbkParams, inp: &ReturnInput) -> Option<Returned> {
     let (sig_tr, tau_tr) = (inp.t_tr.x, inp.t_tr.y);
     let ste_n = p.strength(inp.kappa_n).ste;
     let hi = ((sig_tr.abs() + ste_n) / p.kn).hypot(tau_tr / p.ks);
@@ -314,12 +318,12 @@ struct Eval {
     jac: Matrix3<f64>,
 }
 
-fn eval_smooth(p: &GbkParams, inp: &ReturnInput, assoc: bool, x: &Vector3<f64>) -> Option<Eval> {
+fn eval_smooth(p: &GbkParams, inp: &ReturnInput, flow: Flow, x: &Vector3<f64>) -> Option<Eval> {
     let (sigma, w, dlam) = (x[0], x[1], x[2]);
     let (sig_tr, w_tr) = (inp.t_tr.x, inp.t_tr.y.abs());
     let kappa = inp.kappa_n + dlam;
     let st = p.strength(kappa);
-    let gm = p.gamma(sigma, kappa, assoc);
+    let gm = p.gamma(sigma, kappa, flow);
     let r_ = w.hypot(st.a);
     if !(r_ > 0.0) {
         return None;
@@ -370,16 +374,16 @@ fn converged(r: &Vector3<f64>, tol: f64) -> bool {
 }
 
 /// Smooth return: Newton first, the bracketed nested solve if Newton fails.
-fn smooth(p: &GbkParams, inp: &ReturnInput, s: f64, assoc: bool) -> Result<Returned, String> {
+fn smooth(p: &GbkParams, inp: &ReturnInput, s: f64, flow: Flow) -> Result<Returned, String> {
     let tol = residual_tolerance(p, inp);
     let w_tr = inp.t_tr.y.abs();
     let x0 = Vector3::new(inp.t_tr.x, w_tr, 0.0);
-    let newton = newton(p, inp, assoc, x0, MAX_NEWTON, tol);
+    let newton = newton(p, inp, flow, x0, MAX_NEWTON, tol);
     let (x, ev) = match newton {
         Some(v) => v,
         None => {
-            let xb = bracketed(p, inp, assoc)?;
-            polish(p, inp, assoc, xb, tol)
+            let xb = bracketed(p, inp, flow)?;
+            polish(p, inp, flow, xb, tol)
                 .ok_or_else(|| "bracketed smooth return gave a degenerate point".to_string())?
         }
     };
@@ -413,14 +417,14 @@ fn smooth(p: &GbkParams, inp: &ReturnInput, s: f64, assoc: bool) -> Result<Retur
 fn newton(
     p: &GbkParams,
     inp: &ReturnInput,
-    assoc: bool,
+    flow: Flow,
     x0: Vector3<f64>,
     iters: usize,
     tol: f64,
 ) -> Option<(Vector3<f64>, Eval)> {
     let mut x = x0;
     for _ in 0..iters {
-        let ev = eval_smooth(p, inp, assoc, &x)?;
+        let ev = eval_smooth(p, inp, flow, &x)?;
         if x[2] > 0.0 && converged(&ev.r, tol) {
             return Some((x, ev));
         }
@@ -439,12 +443,12 @@ fn newton(
 fn polish(
     p: &GbkParams,
     inp: &ReturnInput,
-    assoc: bool,
+    flow: Flow,
     x0: Vector3<f64>,
     tol: f64,
 ) -> Option<(Vector3<f64>, Eval)> {
     let mut x = x0;
-    let mut ev = eval_smooth(p, inp, assoc, &x)?;
+    let mut ev = eval_smooth(p, inp, flow, &x)?;
     for _ in 0..MAX_POLISH {
         if converged(&ev.r, tol) {
             break;
@@ -455,7 +459,7 @@ fn polish(
         let mut y = x + dx;
         y[1] = y[1].max(0.0);
         y[2] = y[2].max(0.0);
-        match eval_smooth(p, inp, assoc, &y) {
+        match eval_smooth(p, inp, flow, &y) {
             Some(e2) if e2.r.amax() < ev.r.amax() => {
                 x = y;
                 ev = e2;
@@ -474,13 +478,13 @@ fn surface_point(
     kappa: f64,
     dlam: f64,
     w_tr: f64,
-    assoc: bool,
+    flow: Flow,
 ) -> (f64, f64, f64, f64) {
     let dir = |w: f64| {
         let r_ = w.hypot(st.a);
         let sigma = (st.c - r_) / p.mu;
         let q = if r_ > 0.0 { w / r_ } else { 1.0 };
-        let gmu = p.gamma(sigma, kappa, assoc).g * p.mu;
+        let gmu = p.gamma(sigma, kappa, flow).g * p.mu;
         let mn = gmu.hypot(q);
         if mn > 0.0 {
             (sigma, gmu / mn, q / mn)
@@ -501,13 +505,13 @@ fn surface_point(
 }
 
 /// Bracketed fallback: Δλ from the normal equation `N(Δλ) = σ_tr − Δλ k_n m̂_n − σ(w*(Δλ)) = 0`.
-fn bracketed(p: &GbkParams, inp: &ReturnInput, assoc: bool) -> Result<Vector3<f64>, String> {
+fn bracketed(p: &GbkParams, inp: &ReturnInput, flow: Flow) -> Result<Vector3<f64>, String> {
     let sig_tr = inp.t_tr.x;
     let w_tr = inp.t_tr.y.abs();
     let normal = |dlam: f64| {
         let kappa = inp.kappa_n + dlam;
         let st = p.strength(kappa);
-        let (sigma, _, hn, _) = surface_point(p, &st, kappa, dlam, w_tr, assoc);
+        let (sigma, _, hn, _) = surface_point(p, &st, kappa, dlam, w_tr, flow);
         sig_tr - dlam * p.kn * hn - sigma
     };
     let n0 = normal(0.0);
@@ -534,7 +538,7 @@ fn bracketed(p: &GbkParams, inp: &ReturnInput, assoc: bool) -> Result<Vector3<f6
     let dlam = find_root(normal, lo, hi, flo, fhi, 4.0 * f64::EPSILON * hi);
     let kappa = inp.kappa_n + dlam;
     let st = p.strength(kappa);
-    let (sigma, w, _, _) = surface_point(p, &st, kappa, dlam, w_tr, assoc);
+    let (sigma, w, _, _) = surface_point(p, &st, kappa, dlam, w_tr, flow);
     Ok(Vector3::new(sigma, w, dlam))
 }
 

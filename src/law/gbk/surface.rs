@@ -34,6 +34,17 @@ impl Strength {
     }
 }
 
+/// Flow rule used by a return.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Flow {
+    /// model.md: γ = 1 for σ ≥ 0, the dilatant γ(σ, κ) for σ < 0.
+    Dilatant,
+    /// γ ≡ 1 (tensile side of an open crack).
+    Associated,
+    /// γ ≡ 0: pure slip, no dilatancy (compressive side of a crack whose faces were apart).
+    Slip,
+}
+
 /// Dilatancy factor γ with its partial derivatives.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Gamma {
@@ -65,7 +76,7 @@ impl GbkParams {
 
     /// Dilatancy factor γ(σ, κ) of the flow `m = (γμ, τ/R)` (model.md, "Flow"); 1 for σ ≥ 0.
     pub fn dilatancy_factor(&self, sigma: f64, kappa: f64) -> f64 {
-        self.gamma(sigma, kappa, false).g
+        self.gamma(sigma, kappa, Flow::Dilatant).g
     }
 
     pub(crate) fn strength(&self, kappa: f64) -> Strength {
@@ -95,16 +106,18 @@ impl GbkParams {
         }
     }
 
-    /// γ(σ, κ); `associated` forces γ = 1 (flow of an open crack under [`OpenShear::Slide`]).
-    ///
-    /// [`OpenShear::Slide`]: crate::law::spec::OpenShear::Slide
-    pub(crate) fn gamma(&self, sigma: f64, kappa: f64, associated: bool) -> Gamma {
-        if associated || sigma >= 0.0 {
-            return Gamma {
-                g: 1.0,
-                ds: 0.0,
-                dk: 0.0,
-            };
+    /// γ(σ, κ) of the given flow rule.
+    pub(crate) fn gamma(&self, sigma: f64, kappa: f64, flow: Flow) -> Gamma {
+        let constant = |g| Gamma {
+            g,
+            ds: 0.0,
+            dk: 0.0,
+        };
+        match flow {
+            Flow::Associated => return constant(1.0),
+            Flow::Slip => return constant(0.0),
+            Flow::Dilatant if sigma >= 0.0 => return constant(1.0),
+            Flow::Dilatant => {}
         }
         let r1 = sigma / self.sigma_dil;
         let (a, da) = if r1 < 1.0 {
@@ -199,11 +212,11 @@ mod tests {
         assert_eq!(p.dilatancy_factor(-7e6, 0.0), 0.0);
         assert!((p.dilatancy_factor(-3e6, 0.0) - 0.5).abs() < 1e-12);
         assert_eq!(p.dilatancy_factor(-3e6, 1.0), 0.0);
-        let g = p.gamma(-0.1e6, 0.5 * p.u_dil(), false);
+        let g = p.gamma(-0.1e6, 0.5 * p.u_dil(), super::Flow::Dilatant);
         let h = 1.0;
-        let gs = p.gamma(-0.1e6 + h, 0.5 * p.u_dil(), false);
+        let gs = p.gamma(-0.1e6 + h, 0.5 * p.u_dil(), super::Flow::Dilatant);
         assert!(((gs.g - g.g) / h - g.ds).abs() < 1e-9);
-        let gk = p.gamma(-0.1e6, 0.5 * p.u_dil() + 1e-12, false);
+        let gk = p.gamma(-0.1e6, 0.5 * p.u_dil() + 1e-12, super::Flow::Dilatant);
         assert!(((gk.g - g.g) / 1e-12 - g.dk).abs() < 1e-3 * g.dk.abs());
     }
 }
