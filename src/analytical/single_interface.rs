@@ -50,10 +50,12 @@ pub fn held_normal_envelope(p: &GbkParams, sigma_n: f64, kappa: f64) -> f64 {
     let ste = p.effective_tensile_strength(kappa);
     let a = c - p.mu() * ste;
     let r = c - p.mu() * sigma_n;
-    if r <= a {
+    // r − a = μ(σt_e − σ_N), written without cancellation
+    let gap = p.mu() * (ste - sigma_n);
+    if gap <= 0.0 {
         0.0
     } else {
-        ((r - a) * (r + a)).sqrt()
+        (gap * (r + a)).sqrt()
     }
 }
 

@@ -136,12 +136,14 @@ pub fn parse_path_csv(text: &str, path: &Path) -> Result<Vec<PathTarget>, LawErr
             "u_n" | "sigma" => &mut normal,
             "u_s" | "tau" => &mut shear,
             "substeps" => &mut sub,
-            other => return Err(err(
-                hline,
-                format!(
+            other => {
+                return Err(err(
+                    hline,
+                    format!(
                     "unknown column `{other}`: allowed are u_n or sigma, u_s or tau, and substeps"
                 ),
-            )),
+                ))
+            }
         };
         if slot.is_some() {
             return Err(err(

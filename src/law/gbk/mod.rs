@@ -181,7 +181,7 @@ pub fn gbk_update(
     check_input(p, committed, &jump)?;
     let tr = elastic_rule(p, committed, &jump);
     let st_n = p.strength(committed.kappa);
-    let f_tr = yield_value(p.mu, tr.t.x, tr.t.y, &st_n);
+    let f_tr = yield_value(tr.t.x, tr.t.y, &st_n);
     if f_tr <= gbk_yield_tolerance(p, committed, jump, tr.t) {
         return Ok(GbkResponse {
             traction: tr.t,
@@ -284,7 +284,7 @@ pub fn gbk_stored_energy(p: &GbkParams, state: &GbkState, jump: Vector2<f64>) ->
 
 /// Yield function F(t, κ) = sqrt(τ² + a²) − (c − μσ) (Pa); ≤ 0 inside.
 pub fn gbk_yield(p: &GbkParams, t: Vector2<f64>, kappa: f64) -> f64 {
-    yield_value(p.mu, t.x, t.y, &p.strength(kappa))
+    yield_value(t.x, t.y, &p.strength(kappa))
 }
 
 /// Softening measure in [0, 1]: `1 − max(σt(κ)/σt0, c(κ)/c0)` — 0 intact, 1 only when both the tensile

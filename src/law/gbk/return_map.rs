@@ -12,7 +12,7 @@
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 use super::params::GbkParams;
-use super::surface::{Flow, Strength};
+use super::surface::{surface_sigma, yield_value, Flow, Strength};
 
 /// Which return was taken.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -37,7 +37,7 @@ pub(crate) struct Returned {
 
 const MAX_NEWTON: usize = 40;
 const MAX_POLISH: usize = 4;
-const MAX_BRACKET: usize = 400;
+const MAX_BRACKET: usize = 4000;
 /// Relative slack of the cone (acceptance) tests of the corner returns.
 const CONE_SLACK: f64 = 1e-12;
 
@@ -172,7 +172,8 @@ fn dir_row(p: &GbkParams, k_nn: f64, d: &Vector2<f64>) -> (f64, f64) {
 fn apex_corner(p: &GbkParams, inp: &ReturnInput) -> Option<Returned> {
     let (sig_tr, tau_tr) = (inp.t_tr.x, inp.t_tr.y);
     let ste_n = p.strength(inp.kappa_n).ste;
-    let hi = ((sig_tr.abs() + ste_n) / p.kn).hypot(tau_tr / p.ks);
+    // Φ(hi) ≥ hi/2 > 0 since |x| ≤ hypot((|σ_tr| + σt_e(κ_n))/k_n, τ_tr/k_s) = hi/2
+    let hi = 2.0 * ((sig_tr.abs() + ste_n) / p.kn).hypot(tau_tr / p.ks);
     if !(hi > 0.0) {
         return None;
     }
@@ -236,7 +237,8 @@ fn open_corner(p: &GbkParams, inp: &ReturnInput, s: f64) -> Option<Returned> {
         (Vector2::new(xn, (w_tr - st.tau0()) / p.ks), st)
     };
     let phi = |dlam: f64| dlam - x_of(dlam).0.norm();
-    let hi = xn.hypot((w_tr + tau0_n) / p.ks);
+    // Φ(hi) ≥ hi/2 > 0: |x| ≤ hypot(x_n, (w_tr + τ0(κ_n))/k_s) = hi/2
+    let hi = 2.0 * xn.hypot((w_tr + tau0_n) / p.ks);
     if !(hi > 0.0) {
         return None;
     }
@@ -349,7 +351,7 @@ fn eval_smooth(p: &GbkParams, inp: &ReturnInput, flow: Flow, x: &Vector3<f64>) -
     let r = Vector3::new(
         sigma - sig_tr + dlam * p.kn * hn,
         w - w_tr + dlam * p.ks * hw,
-        r_ - st.c + p.mu * sigma,
+        yield_value(sigma, w, &st),
     );
     let jac = Matrix3::new(
         1.0 + dlam * p.kn * hn_s,
@@ -482,7 +484,7 @@ fn surface_point(
 ) -> (f64, f64, f64, f64) {
     let dir = |w: f64| {
         let r_ = w.hypot(st.a);
-        let sigma = (st.c - r_) / p.mu;
+        let sigma = surface_sigma(w, st);
         let q = if r_ > 0.0 { w / r_ } else { 1.0 };
         let gmu = p.gamma(sigma, kappa, flow).g * p.mu;
         let mn = gmu.hypot(q);
@@ -505,37 +507,67 @@ fn surface_point(
 }
 
 /// Bracketed fallback: Δλ from the normal equation `N(Δλ) = σ_tr − Δλ k_n m̂_n − σ(w*(Δλ)) = 0`.
+///
+/// Where `a(κ) = 0` and the shear equation has no root with `w > 0`, the surface point is the sharp apex:
+/// that is the corner return, not a smooth point, and `N` jumps there (the flow direction changes abruptly).
+/// The scan therefore stops at the end of the smooth region and brackets the first root before it.
 fn bracketed(p: &GbkParams, inp: &ReturnInput, flow: Flow) -> Result<Vector3<f64>, String> {
     let sig_tr = inp.t_tr.x;
     let w_tr = inp.t_tr.y.abs();
+    // (N, degenerate)
     let normal = |dlam: f64| {
         let kappa = inp.kappa_n + dlam;
         let st = p.strength(kappa);
-        let (sigma, _, hn, _) = surface_point(p, &st, kappa, dlam, w_tr, flow);
-        sig_tr - dlam * p.kn * hn - sigma
+        let (sigma, w, hn, _) = surface_point(p, &st, kappa, dlam, w_tr, flow);
+        (sig_tr - dlam * p.kn * hn - sigma, st.a == 0.0 && w == 0.0)
     };
-    let n0 = normal(0.0);
+    let (n0, _) = normal(0.0);
     if !(n0 > 0.0) {
         return Err(format!(
             "bracketed return: trial not outside the surface (N(0) = {n0:e} Pa)"
         ));
     }
+    // First sign change on a geometric grid (ratio 1.25) from far below the elastic estimate.
     let mut lo = 0.0;
     let mut flo = n0;
-    let mut hi = (inp.f_tr / (p.mu * p.kn)).max(f64::MIN_POSITIVE * 1e10);
-    let mut fhi = normal(hi);
+    let mut hi = (inp.f_tr / (p.mu * p.kn)).max(f64::MIN_POSITIVE * 1e10) * 1e-6;
     let mut k = 0;
-    while fhi > 0.0 {
-        lo = hi;
-        flo = fhi;
-        hi *= 2.0;
-        fhi = normal(hi);
+    let fhi = loop {
         k += 1;
         if k > MAX_BRACKET || !hi.is_finite() {
             return Err("bracketed return: no sign change of the normal equation".to_string());
         }
-    }
-    let dlam = find_root(normal, lo, hi, flo, fhi, 4.0 * f64::EPSILON * hi);
+        let (f, degenerate) = normal(hi);
+        if degenerate {
+            // last smooth point before the apex region, by bisection
+            let (mut a, mut b) = (lo, hi);
+            for _ in 0..200 {
+                let m = 0.5 * (a + b);
+                if !(m > a && m < b) {
+                    break;
+                }
+                if normal(m).1 {
+                    b = m;
+                } else {
+                    a = m;
+                }
+            }
+            let (fa, _) = normal(a);
+            if fa <= 0.0 {
+                hi = a;
+                break fa;
+            }
+            lo = a;
+            flo = fa;
+        } else if f <= 0.0 {
+            break f;
+        } else {
+            lo = hi;
+            flo = f;
+        }
+        hi *= 1.25;
+    };
+    let dlam = find_root(|x| normal(x).0, lo, hi, flo, fhi, 4.0 * f64::EPSILON * hi);
     let kappa = inp.kappa_n + dlam;
     let st = p.strength(kappa);
     let (sigma, w, _, _) = surface_point(p, &st, kappa, dlam, w_tr, flow);

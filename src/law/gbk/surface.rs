@@ -16,18 +16,21 @@ pub(crate) struct Strength {
     /// Hyperbola parameter a = c − μσt_e ≥ 0 (Pa) and its slope; both exactly 0 when the cap acts.
     pub a: f64,
     pub da: f64,
+    /// μ = tan φ.
+    pub mu: f64,
 }
 
 impl Strength {
-    /// Shear strength at σ = 0: `τ0 = sqrt(c² − a²) = sqrt(μσt_e(2c − μσt_e))` (Pa).
+    /// Shear strength at σ = 0: `τ0 = sqrt(c² − a²) = sqrt(μσt_e (c + a))` (Pa), in the second form, which
+    /// does not cancel when σt_e ≪ c.
     pub fn tau0(&self) -> f64 {
-        ((self.c - self.a) * (self.c + self.a)).max(0.0).sqrt()
+        (self.mu * self.ste * (self.c + self.a)).max(0.0).sqrt()
     }
-    /// dτ0/dκ (right-sided; 0 where τ0 = 0).
+    /// dτ0/dκ = μ(σt_e c′ + σt_e′ a)/τ0 (right-sided; 0 where τ0 = 0).
     pub fn dtau0(&self) -> f64 {
         let t0 = self.tau0();
         if t0 > 0.0 {
-            (self.c * self.dc - self.a * self.da) / t0
+            self.mu * (self.ste * self.dc + self.dste * self.a) / t0
         } else {
             0.0
         }
@@ -93,6 +96,7 @@ impl GbkParams {
                 dste: dc / self.mu,
                 a: 0.0,
                 da: 0.0,
+                mu: self.mu,
             }
         } else {
             Strength {
@@ -102,6 +106,7 @@ impl GbkParams {
                 dste: dst,
                 a: c - self.mu * st,
                 da: dc - self.mu * dst,
+                mu: self.mu,
             }
         }
     }
@@ -148,8 +153,27 @@ impl GbkParams {
 }
 
 /// `F(t, κ)` with the strengths already evaluated (Pa).
-pub(crate) fn yield_value(mu: f64, sigma: f64, tau: f64, s: &Strength) -> f64 {
-    tau.hypot(s.a) - (s.c - mu * sigma)
+///
+/// Evaluated as `τ²/(R + a) + μ(σ − σt_e)` with `R = hypot(τ, a)`: identical to `R − (c − μσ)` but free of the
+/// cancellation of `R − c` near the apex when `σt_e ≪ c`.
+pub(crate) fn yield_value(sigma: f64, tau: f64, s: &Strength) -> f64 {
+    let r = tau.hypot(s.a);
+    let lift = if r + s.a > 0.0 {
+        tau * tau / (r + s.a)
+    } else {
+        0.0
+    };
+    lift + s.mu * (sigma - s.ste)
+}
+
+/// σ on the surface at shear magnitude `w`: `σt_e − w²/(μ(R + a))` (= `(c − R)/μ` without cancellation).
+pub(crate) fn surface_sigma(w: f64, s: &Strength) -> f64 {
+    let r = w.hypot(s.a);
+    if r + s.a > 0.0 {
+        s.ste - w * w / (s.mu * (r + s.a))
+    } else {
+        s.ste
+    }
 }
 
 #[cfg(test)]
@@ -171,13 +195,13 @@ mod tests {
         assert_eq!(s.ste, 2e6);
         assert!((s.a - (6e6 - p.mu() * 2e6)).abs() < 1e-6);
         // apex on the surface, τ0 on the surface, Mohr–Coulomb asymptote
-        assert!(super::yield_value(p.mu(), s.ste, 0.0, &s).abs() < 1e-9);
-        assert!(super::yield_value(p.mu(), 0.0, s.tau0(), &s).abs() < 1e-9);
+        assert!(super::yield_value(s.ste, 0.0, &s).abs() < 1e-9);
+        assert!(super::yield_value(0.0, s.tau0(), &s).abs() < 1e-9);
         let t0 = (p.mu() * 2e6 * (2.0 * 6e6 - p.mu() * 2e6)).sqrt();
         assert!((s.tau0() - t0).abs() < 1e-6);
         let far = -1e12;
         let tau = ((6e6 - p.mu() * far).powi(2) - s.a * s.a).sqrt();
-        assert!(super::yield_value(p.mu(), far, tau, &s).abs() < 1e-3);
+        assert!(super::yield_value(far, tau, &s).abs() < 1e-3);
     }
 
     #[test]
