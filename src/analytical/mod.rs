@@ -2,3 +2,4 @@
 
 pub mod bar;
 pub mod hondros;
+pub mod single_interface;
