@@ -22,7 +22,8 @@ use std::path::Path;
 use nalgebra::{Matrix2, Vector2};
 
 use super::gbk::{
-    gbk_damage, gbk_stored_energy, gbk_update, GbkParams, GbkResponse, GbkState, LawError, Regime,
+    gbk_damage, gbk_elastic, gbk_stored_energy, gbk_update, GbkParams, GbkResponse, GbkState,
+    LawError, Regime,
 };
 
 /// Substeps per row when the `substeps` column is absent.
@@ -316,13 +317,36 @@ fn solve_substep(
             if free[1] { r.traction.y - goal[1] } else { 0.0 },
         )
     };
+    // Predictors from the last consistent tangent (continued loading) and from the elastic tangent at the
+    // committed state (unloading); Newton starts from the one with the smaller residual.
+    let elastic = gbk_elastic(p, &q, last.jump).1;
+    let predict = |c: &Matrix2<f64>| -> Vector2<f64> {
+        let mut v = u;
+        let rhs = Vector2::new(goal[0] - last.traction.x, goal[1] - last.traction.y) - c * du_p;
+        if nfree == 1 {
+            let i = if free[0] { 0 } else { 1 };
+            if c[(i, i)] > 0.0 {
+                v[i] += rhs[i] / c[(i, i)];
+            }
+        } else if let Some(inv) = c.try_inverse() {
+            v += inv * rhs;
+        }
+        v
+    };
+    let mut start: Option<(f64, Vector2<f64>, GbkResponse)> = None;
+    for c in [last.tangent, elastic] {
+        let v = predict(&c);
+        let r = eval(v)?;
+        let n = residual(&r).norm();
+        if start.as_ref().map_or(true, |(b, _, _)| n < *b) {
+            start = Some((n, v, r));
+        }
+    }
+    if let Some((_, v, _)) = start {
+        u = v;
+    }
     if nfree == 1 {
         let i = if free[0] { 0 } else { 1 };
-        let c = last.tangent;
-        let pred_rhs = goal[i] - last.traction[i] - (c * du_p)[i];
-        if c[(i, i)] > 0.0 {
-            u[i] += pred_rhs / c[(i, i)];
-        }
         // Newton on the free component
         let mut best: Option<(Vector2<f64>, GbkResponse)> = None;
         for _ in 0..MAX_NEWTON {
@@ -411,11 +435,6 @@ fn solve_substep(
         ));
     }
     // both components free: damped Newton
-    let c = last.tangent;
-    let rhs = Vector2::new(goal[0] - last.traction.x, goal[1] - last.traction.y);
-    if let Some(d) = c.try_inverse() {
-        u += d * rhs;
-    }
     let mut r = eval(u)?;
     for _ in 0..MAX_NEWTON {
         let res = residual(&r);

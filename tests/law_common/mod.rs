@@ -95,3 +95,126 @@ pub fn run(p: &GbkParams, rows: &[(Control, Control, usize)]) -> Vec<PathPoint> 
         .collect();
     run_law_path(p, &t).unwrap_or_else(|e| panic!("{e}"))
 }
+
+use czfem::law::gbk::{gbk_update, GbkResponse, GbkState};
+use nalgebra::Vector2;
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+/// One random segment target (and substep count) from the current jump and committed state: opening,
+/// tension with shear, compression, shear of either sign, random mixed moves, open-then-shear, return to the
+/// plastic offset. Scales: elastic limits σt_e0/kn, c0/ks and softening lengths GfI/σt0, GfII/c0.
+pub fn random_segment(
+    rng: &mut ChaCha8Rng,
+    p: &GbkParams,
+    q: &GbkState,
+    u: Vector2<f64>,
+    min_sub: usize,
+    max_sub: usize,
+) -> Vec<(Vector2<f64>, usize)> {
+    let dn = p.effective_tensile_strength(0.0) / p.kn();
+    let ds = p.c0() / p.ks();
+    let wi = p.gf_i() / p.sigma_t0();
+    let wii = p.gf_ii() / p.c0();
+    let sgn = |rng: &mut ChaCha8Rng| if rng.gen_bool(0.5) { 1.0 } else { -1.0 };
+    let n = |rng: &mut ChaCha8Rng| rng.gen_range(min_sub..=max_sub);
+    let x: f64 = rng.gen();
+    if x < 0.18 {
+        let un = q.u_pn + q.u_fc + rng.gen_range(0.3..1.5) * dn + rng.gen_range(0.0..1.5) * wi;
+        vec![(
+            Vector2::new(un, u.y + rng.gen_range(-0.3..0.3) * ds),
+            n(rng),
+        )]
+    } else if x < 0.32 {
+        let un = q.u_pn + q.u_fc + rng.gen_range(0.2..1.2) * dn + rng.gen_range(0.0..0.3) * wi;
+        let us = u.y + sgn(rng) * (rng.gen_range(0.5..2.0) * ds + rng.gen_range(0.0..0.3) * wii);
+        vec![(Vector2::new(un, us), n(rng))]
+    } else if x < 0.47 {
+        let un = q.u_pn - rng.gen_range(0.1..3.0) * p.c0() / p.kn();
+        vec![(Vector2::new(un, u.y), n(rng))]
+    } else if x < 0.69 {
+        let us = u.y + sgn(rng) * (rng.gen_range(0.3..3.0) * ds + rng.gen_range(0.0..1.0) * wii);
+        vec![(
+            Vector2::new(u.x + rng.gen_range(-0.05..0.05) * dn, us),
+            n(rng),
+        )]
+    } else if x < 0.84 {
+        let du = Vector2::new(
+            rng.gen_range(-1.0..1.0) * (dn + wi),
+            rng.gen_range(-1.0..1.0) * (ds + 0.5 * wii),
+        );
+        vec![(u + du, n(rng))]
+    } else if x < 0.95 {
+        let un = q.u_pn + q.u_fc + rng.gen_range(0.0..1.0) * wi + rng.gen_range(0.0..1.0) * dn;
+        let us = u.y + sgn(rng) * rng.gen_range(0.5..3.0) * (ds + 0.3 * wii);
+        vec![
+            (Vector2::new(un, u.y), n(rng)),
+            (Vector2::new(un, us), n(rng)),
+        ]
+    } else {
+        vec![(Vector2::new(q.u_pn, q.u_ps), n(rng))]
+    }
+}
+
+/// Run a random history of `segments` segments from the virgin state, committing every step; `f` sees the
+/// committed state before the step, the previous and the new jump and the response.
+pub fn walk(
+    rng: &mut ChaCha8Rng,
+    p: &GbkParams,
+    segments: usize,
+    max_sub: usize,
+    f: impl FnMut(&GbkState, Vector2<f64>, Vector2<f64>, &GbkResponse),
+) {
+    walk_fine(rng, p, segments, 1, max_sub, f)
+}
+
+/// [`walk`] with substeps no longer than `du_max` (componentwise, m) — fine enough for energy sums.
+pub fn walk_resolved(
+    rng: &mut ChaCha8Rng,
+    p: &GbkParams,
+    segments: usize,
+    du_max: Vector2<f64>,
+    mut f: impl FnMut(&GbkState, Vector2<f64>, Vector2<f64>, &GbkResponse),
+) {
+    let mut q = GbkState::default();
+    let mut u = Vector2::zeros();
+    for _ in 0..segments {
+        for (target, _) in random_segment(rng, p, &q, u, 1, 1) {
+            let start = u;
+            let d = target - start;
+            let nsub = ((d.x.abs() / du_max.x).max(d.y.abs() / du_max.y).ceil() as usize).max(1);
+            for k in 1..=nsub {
+                let v = start + d * (k as f64 / nsub as f64);
+                let r = gbk_update(p, &q, v).unwrap_or_else(|e| panic!("{e}"));
+                f(&q, u, v, &r);
+                q = r.state;
+                u = v;
+            }
+        }
+    }
+}
+
+/// [`walk`] with at least `min_sub` substeps per segment.
+pub fn walk_fine(
+    rng: &mut ChaCha8Rng,
+    p: &GbkParams,
+    segments: usize,
+    min_sub: usize,
+    max_sub: usize,
+    mut f: impl FnMut(&GbkState, Vector2<f64>, Vector2<f64>, &GbkResponse),
+) {
+    let mut q = GbkState::default();
+    let mut u = Vector2::zeros();
+    for _ in 0..segments {
+        for (target, nsub) in random_segment(rng, p, &q, u, min_sub, max_sub) {
+            let start = u;
+            for k in 1..=nsub {
+                let v = start + (target - start) * (k as f64 / nsub as f64);
+                let r = gbk_update(p, &q, v).unwrap_or_else(|e| panic!("{e}"));
+                f(&q, u, v, &r);
+                q = r.state;
+                u = v;
+            }
+        }
+    }
+}
