@@ -377,8 +377,11 @@ fn solve_substep(
         let mut fb = f0;
         let mut reached = r0.traction[i];
         for _ in 0..MAX_EXPAND {
-            ub[i] = u0[i] + dir * h;
-            let rb = eval(ub)?;
+            let mut v = u0;
+            v[i] = u0[i] + dir * h;
+            // a jump the law refuses as too large ends the search: the target is out of reach
+            let Ok(rb) = eval(v) else { break };
+            ub = v;
             fb = residual(&rb)[i];
             reached = if dir > 0.0 {
                 reached.max(rb.traction[i])

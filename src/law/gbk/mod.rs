@@ -101,8 +101,10 @@ pub struct GbkResponse {
     pub regime: Regime,
 }
 
-/// Largest |k·u| (Pa) accepted: keeps every square finite.
-const MAX_TRACTION_SCALE: f64 = 1e100;
+/// Largest accepted `k·|u|` in units of `max(c0, σt0)`: beyond, the jump is refused as non-physical (a
+/// diverging global iteration) with [`LawError::BadInput`]; below, every return is well conditioned.
+pub const MAX_JUMP_SCALE: f64 = 1e12;
+// (the scale is k_n max(|u_n|, |u_pn|, u_fc) and k_s max(|u_s|, |u_ps|))
 
 fn bad(reason: &'static str, q: &GbkState, u: &Vector2<f64>) -> LawError {
     LawError::BadInput {
@@ -133,9 +135,14 @@ fn check_input(p: &GbkParams, q: &GbkState, u: &Vector2<f64>) -> Result<(), LawE
             u,
         ));
     }
-    let scale = (p.kn * (u.x.abs() + q.u_pn.abs() + q.u_fc)).max(p.ks * (u.y.abs() + q.u_ps.abs()));
-    if !(scale < MAX_TRACTION_SCALE) {
-        return Err(bad("jump too large: k·|u| exceeds 1e100 Pa", q, u));
+    let scale =
+        (p.kn * u.x.abs().max(q.u_pn.abs()).max(q.u_fc)).max(p.ks * u.y.abs().max(q.u_ps.abs()));
+    if !(scale <= MAX_JUMP_SCALE * p.c0.max(p.sigma_t0)) {
+        return Err(bad(
+            "jump too large: k·|u| exceeds 1e12 max(c0, sigma_t0)",
+            q,
+            u,
+        ));
     }
     Ok(())
 }
@@ -214,18 +221,29 @@ pub fn gbk_update(
     // inelastic increment Δu_i = K⁻¹(t_tr − t) (= Δλ m̂ at convergence; exact for the bookkeeping)
     let du = Vector2::new((tr.t.x - t.x) / p.kn, (tr.t.y - t.y) / p.ks);
 
+    // Bookkeeping of model.md step 4. The offsets are written as `u − t/k` where that is algebraically
+    // identical to `u_p + Δu_i` (e.g. u_ps + Δu_i,s = u_s − τ/k_s): the elastic rule at the new state then
+    // reproduces t to round-off of t itself, even after a huge increment.
     let mut s = *committed;
     if ret.tensile {
-        s.u_fc = (tr.u_f + (1.0 - p.beta) * du.x).max(0.0);
-        s.u_pn += p.beta * du.x;
+        if p.beta == 1.0 {
+            // pure plasticity: u_fc keeps u_f,tr, all of Δu_i,n is plastic
+            s.u_fc = tr.u_f;
+            s.u_pn = jump.x - tr.u_f - t.x / p.kn;
+        } else {
+            // u_pn += β Δu_i,n, u_fc = u_f,tr + (1 − β) Δu_i,n = u_n − u_pn − σ/k_n
+            s.u_pn += p.beta * du.x;
+            s.u_fc = (jump.x - s.u_pn - t.x / p.kn).max(0.0);
+        }
     } else if tr.u_f > 0.0 {
-        // σ < 0 from an open trial (open_shear = "dilatant" only): the crack closed in the step
+        // σ < 0 from an open trial: the crack closed in the step
         s.u_pn = jump.x - t.x / p.kn;
         s.u_fc = (committed.u_fc - tr.u_f).max(0.0);
     } else {
-        s.u_pn += du.x;
+        // σ < 0, trial closed: u_pn += Δu_i,n (dilatancy is plastic) = u_n − σ/k_n
+        s.u_pn = jump.x - t.x / p.kn;
     }
-    s.u_ps += du.y;
+    s.u_ps = jump.y - t.y / p.ks;
     s.kappa = committed.kappa + ret.dlam;
     s.kappa_n += du.x.abs();
     s.kappa_s += du.y.abs();

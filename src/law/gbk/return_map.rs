@@ -44,7 +44,9 @@ const CONE_SLACK: f64 = 1e-12;
 /// Root of a continuous `f` on `[a, b]` where `f(a)`, `f(b)` have opposite signs (either may be zero).
 ///
 /// Regula falsi with the Illinois modification; a bisection step is forced whenever three steps failed to
-/// halve the bracket. Returns a point of the final bracket (`|b − a| ≤ xtol`, or an exact zero).
+/// halve the bracket. Stops when `|b − a| ≤ max(xtol, 4ε max(|a|, |b|))` (so a root far below the initial
+/// bracket is still found to full relative precision) or at an exact zero; returns the endpoint with the
+/// smaller |f|.
 pub(crate) fn find_root(
     mut f: impl FnMut(f64) -> f64,
     a: f64,
@@ -63,9 +65,9 @@ pub(crate) fn find_root(
     let mut side = 0i8;
     let mut since_check = 0;
     let mut width_check = (b - a).abs();
-    for _ in 0..300 {
+    for _ in 0..600 {
         let width = (b - a).abs();
-        if width <= xtol {
+        if width <= xtol.max(4.0 * f64::EPSILON * a.abs().max(b.abs())) {
             break;
         }
         since_check += 1;
@@ -177,8 +179,9 @@ fn apex_corner(p: &GbkParams, inp: &ReturnInput) -> Option<Returned> {
     if !(hi > 0.0) {
         return None;
     }
-    // a(κ) can vanish only with the cap or at the end of the cohesion law
-    if !p.cap_possible && inp.kappa_n + hi < p.end_c {
+    // Without the cap, a(κ) vanishes only where the laws end (or underflow, exponential) and stays 0 beyond:
+    // if a > 0 at κ_n + hi, no corner can be the answer.
+    if !p.cap_possible && p.strength(inp.kappa_n + hi).a > 0.0 {
         return None;
     }
     let x_of = |dlam: f64| {
@@ -385,8 +388,15 @@ fn smooth(p: &GbkParams, inp: &ReturnInput, s: f64, flow: Flow) -> Result<Return
         Some(v) => v,
         None => {
             let xb = bracketed(p, inp, flow)?;
-            polish(p, inp, flow, xb, tol)
-                .ok_or_else(|| "bracketed smooth return gave a degenerate point".to_string())?
+            let (x, ev) = polish(p, inp, flow, xb, tol)
+                .ok_or_else(|| "bracketed smooth return gave a degenerate point".to_string())?;
+            if !converged(&ev.r, 1e3 * tol) {
+                return Err(format!(
+                    "bracketed smooth return did not converge: residual ({:e}, {:e}, {:e}) Pa",
+                    ev.r[0], ev.r[1], ev.r[2]
+                ));
+            }
+            (x, ev)
         }
     };
     if !(x[1] >= 0.0 && x[2] >= 0.0) {
@@ -404,14 +414,18 @@ fn smooth(p: &GbkParams, inp: &ReturnInput, s: f64, flow: Flow) -> Result<Return
     };
     let m = Matrix2::new(c0[0], s * c1[0], s * c0[1], c1[1]);
     let tangent = m * Matrix2::new(inp.k_nn, 0.0, 0.0, p.ks);
-    let t = Vector2::new(x[0], s * x[1]);
+    // Put the point exactly on the surface: the solve is accurate to round-off of the trial traction, which
+    // after a huge increment exceeds tol_F; F is linear in σ, so one shift by −F/μ removes it (a change far
+    // below the accuracy of the solve) and the state re-evaluates as elastic.
     let st = p.strength(inp.kappa_n + x[2]);
+    let sigma = x[0] - yield_value(x[0], x[1], &st) / p.mu;
+    let t = Vector2::new(sigma, s * x[1]);
     Ok(Returned {
         t,
         dlam: x[2],
         tangent,
         kind: ReturnKind::Smooth,
-        tensile: x[0] >= 0.0,
+        tensile: sigma >= 0.0,
         strength: st,
     })
 }
@@ -500,7 +514,7 @@ fn surface_point(
         0.0
     } else {
         let s1 = shear(w_tr);
-        find_root(shear, 0.0, w_tr, s0, s1, 4.0 * f64::EPSILON * w_tr)
+        find_root(shear, 0.0, w_tr, s0, s1, f64::MIN_POSITIVE)
     };
     let (sigma, hn, hw) = dir(w);
     (sigma, w, hn, hw)
