@@ -338,7 +338,7 @@ fn solve_substep(
         let v = predict(&c);
         let r = eval(v)?;
         let n = residual(&r).norm();
-        if start.as_ref().map_or(true, |(b, _, _)| n < *b) {
+        if start.as_ref().is_none_or(|(b, _, _)| n < *b) {
             start = Some((n, v, r));
         }
     }
@@ -355,12 +355,12 @@ fn solve_substep(
             if res.abs() <= tol(&u) {
                 return Ok((u, r));
             }
-            let better = best.map_or(true, |(_, b)| res.abs() < residual(&b)[i].abs());
+            let better = best.is_none_or(|(_, b)| res.abs() < residual(&b)[i].abs());
             if better {
                 best = Some((u, r));
             }
             let d = r.tangent[(i, i)];
-            if !(d > 0.0) {
+            if d.is_nan() || d <= 0.0 {
                 break;
             }
             u[i] -= res / d;

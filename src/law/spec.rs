@@ -448,7 +448,8 @@ mod tests {
 
     #[test]
     fn validation_names_the_parameter() {
-        let cases: Vec<(&str, Box<dyn Fn(&mut CohesiveSpec)>)> = vec![
+        type Edit = Box<dyn Fn(&mut CohesiveSpec)>;
+        let cases: Vec<(&str, Edit)> = vec![
             ("sigma_t0", Box::new(|s| s.sigma_t0 = -1.0)),
             ("sigma_t0", Box::new(|s| s.sigma_t0 = 0.0)),
             ("c0", Box::new(|s| s.c0 = 0.0)),

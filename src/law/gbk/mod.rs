@@ -137,7 +137,7 @@ fn check_input(p: &GbkParams, q: &GbkState, u: &Vector2<f64>) -> Result<(), LawE
     }
     let scale =
         (p.kn * u.x.abs().max(q.u_pn.abs()).max(q.u_fc)).max(p.ks * u.y.abs().max(q.u_ps.abs()));
-    if !(scale <= MAX_JUMP_SCALE * p.c0.max(p.sigma_t0)) {
+    if scale.is_nan() || scale > MAX_JUMP_SCALE * p.c0.max(p.sigma_t0) {
         return Err(bad(
             "jump too large: k·|u| exceeds 1e12 max(c0, sigma_t0)",
             q,

@@ -176,7 +176,7 @@ fn apex_corner(p: &GbkParams, inp: &ReturnInput) -> Option<Returned> {
     let ste_n = p.strength(inp.kappa_n).ste;
     // Φ(hi) ≥ hi/2 > 0 since |x| ≤ hypot((|σ_tr| + σt_e(κ_n))/k_n, τ_tr/k_s) = hi/2
     let hi = 2.0 * ((sig_tr.abs() + ste_n) / p.kn).hypot(tau_tr / p.ks);
-    if !(hi > 0.0) {
+    if hi.is_nan() || hi <= 0.0 {
         return None;
     }
     // Without the cap, a(κ) vanishes only where the laws end (or underflow, exponential) and stays 0 beyond:
@@ -201,7 +201,7 @@ fn apex_corner(p: &GbkParams, inp: &ReturnInput) -> Option<Returned> {
     }
     let gamma = if inp.open && st.ste == 0.0 { 0.0 } else { 1.0 };
     let xn = x.norm();
-    if !(x.x >= gamma * p.mu * x.y.abs() - CONE_SLACK * xn) {
+    if x.x.is_nan() || x.x < gamma * p.mu * x.y.abs() - CONE_SLACK * xn {
         return None;
     }
     let t = Vector2::new(st.ste, 0.0);
@@ -242,7 +242,7 @@ fn open_corner(p: &GbkParams, inp: &ReturnInput, s: f64) -> Option<Returned> {
     let phi = |dlam: f64| dlam - x_of(dlam).0.norm();
     // Φ(hi) ≥ hi/2 > 0: |x| ≤ hypot(x_n, (w_tr + τ0(κ_n))/k_s) = hi/2
     let hi = 2.0 * xn.hypot((w_tr + tau0_n) / p.ks);
-    if !(hi > 0.0) {
+    if hi.is_nan() || hi <= 0.0 {
         return None;
     }
     let phi0 = phi(0.0);
@@ -330,7 +330,7 @@ fn eval_smooth(p: &GbkParams, inp: &ReturnInput, flow: Flow, x: &Vector3<f64>) -
     let st = p.strength(kappa);
     let gm = p.gamma(sigma, kappa, flow);
     let r_ = w.hypot(st.a);
-    if !(r_ > 0.0) {
+    if r_.is_nan() || r_ <= 0.0 {
         return None;
     }
     let q = w / r_;
@@ -339,7 +339,7 @@ fn eval_smooth(p: &GbkParams, inp: &ReturnInput, flow: Flow, x: &Vector3<f64>) -
     let dq_dk = -q * ar * st.da / r_;
     let gmu = gm.g * p.mu;
     let mn = gmu.hypot(q);
-    if !(mn > 0.0) {
+    if mn.is_nan() || mn <= 0.0 {
         return None;
     }
     let (hn, hw) = (gmu / mn, q / mn);
@@ -536,7 +536,7 @@ fn bracketed(p: &GbkParams, inp: &ReturnInput, flow: Flow) -> Result<Vector3<f64
         (sig_tr - dlam * p.kn * hn - sigma, st.a == 0.0 && w == 0.0)
     };
     let (n0, _) = normal(0.0);
-    if !(n0 > 0.0) {
+    if n0.is_nan() || n0 <= 0.0 {
         return Err(format!(
             "bracketed return: trial not outside the surface (N(0) = {n0:e} Pa)"
         ));
