@@ -1,4 +1,6 @@
 //! Constitutive laws: bulk elasticity and the GBK mixed-mode cohesive law.
+
+pub mod elastic;
 pub mod gbk;
 pub mod path;
 pub mod softening;
