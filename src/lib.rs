@@ -4,8 +4,17 @@
 //! Units are SI throughout: m, Pa, N, J/m² (fracture energies), Pa/m (interface stiffnesses).
 //! Tension is positive.
 
+// Index loops over small fixed ranges (nodes, components) read like the equations they implement.
+#![allow(clippy::needless_range_loop)]
+
 pub mod analytical;
+pub mod assembly;
+pub mod case;
 pub mod element;
 pub mod law;
+pub mod linsolve;
 pub mod mesh;
+pub mod model;
 pub mod output;
+pub mod run;
+pub mod solver;

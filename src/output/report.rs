@@ -1,0 +1,97 @@
+//! The short report `czfem run` prints at the end: peak, strength, where cracking started, crack counts,
+//! energy balance and time.
+
+use crate::run::RunResult;
+use std::fmt::Write;
+
+/// Human-readable end-of-run report.
+pub fn final_report(r: &RunResult) -> String {
+    let s = &r.summary;
+    let mut t = String::new();
+    let _ = writeln!(t, "{}: {}", s.case, s.status);
+    let _ = writeln!(
+        t,
+        "  mesh        {} triangles, {} interfaces, {} equations, {} nonzeros",
+        s.triangles, s.interfaces, s.dofs, s.nonzeros
+    );
+    let _ = writeln!(
+        t,
+        "  path        {} steps, {} Newton iterations ({:.1}/step), {} cut-backs",
+        s.steps,
+        s.newton_iterations,
+        s.newton_iterations as f64 / s.steps.max(1) as f64,
+        s.cutbacks
+    );
+    let _ = writeln!(
+        t,
+        "  peak load   {:.6e} N at step {}",
+        s.peak_load_N, s.peak_step
+    );
+    if let Some(v) = s.brazilian_strength_Pa {
+        let _ = writeln!(t, "  strength    2P/(πDt) = {:.4} MPa", v / 1e6);
+    }
+    if let Some(v) = s.ucs_Pa {
+        let _ = writeln!(t, "  UCS         P/(Wt) = {:.4} MPa", v / 1e6);
+    }
+    if let Some(v) = s.effective_modulus_Pa {
+        let _ = writeln!(t, "  modulus     effective {:.4} GPa", v / 1e9);
+    }
+    if let (Some(r), Some(lo), Some(hi)) = (
+        s.stiffness_ratio_to_continuum,
+        s.predicted_stiffness_fraction_min,
+        s.predicted_stiffness_fraction_max,
+    ) {
+        let _ = writeln!(
+            t,
+            "  compliance  stiffness {:.4} of the continuum (predicted {:.4}–{:.4})",
+            r, lo, hi
+        );
+    }
+    if let Some(c) = &s.first_softening {
+        let _ = writeln!(
+            t,
+            "  cracking    first softening at step {} (load {:.4e} N) around ({:.2}, {:.2}) mm",
+            c.step,
+            c.load_n,
+            1e3 * c.position_m[0],
+            1e3 * c.position_m[1]
+        );
+    }
+    if let Some(c) = &s.first_full_crack {
+        let _ = writeln!(
+            t,
+            "              first full crack at step {} (load {:.4e} N) around ({:.2}, {:.2}) mm",
+            c.step,
+            c.load_n,
+            1e3 * c.position_m[0],
+            1e3 * c.position_m[1]
+        );
+    }
+    let _ = writeln!(
+        t,
+        "  cracks      peak: {} tension, {} shear ({} softening); end: {} tension, {} shear ({} softening)",
+        s.cracked_tension_at_peak,
+        s.cracked_shear_at_peak,
+        s.softening_at_peak,
+        s.cracked_tension_final,
+        s.cracked_shear_final,
+        s.softening_final
+    );
+    let _ = writeln!(
+        t,
+        "  energy      W = {:.4e} J, stored {:.4e} J, dissipated {:.4e} J, imbalance {:.2e} (max {:.2e})",
+        s.external_work_J, s.stored_J, s.dissipated_J, s.energy_imbalance_rel, s.energy_imbalance_max_rel
+    );
+    let _ = write!(
+        t,
+        "  time        {:.2} s wall ({:.2} s assembly + law, {:.2} s factorisation); output in {}",
+        s.wall_s,
+        s.assembly_s,
+        s.factorisation_s,
+        r.out_dir.display()
+    );
+    for w in &s.warnings {
+        let _ = write!(t, "\n  warning     {w}");
+    }
+    t
+}

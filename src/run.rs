@@ -1,0 +1,317 @@
+//! Running a case: mesh → laced mesh → model → path following → outputs.
+//!
+//! Output folder layout (names are part of the interface, see the README):
+//! `summary.json`, `path.csv`, `steps/step_NNNNN.vtu`, `result.pvd`, `load_displacement.png`,
+//! `load_monitor.png`, `cracks_peak.png`, `cracks_final.png` (and `stress_strain.png` for UCS tests).
+
+use crate::case::{Case, CaseError, InsertKeyword, InsertSpec, TestKind};
+use crate::mesh::{self, LacedMesh, Mesh, MeshError};
+use crate::model::{build_model, insert_rule, InterfaceLaw, Model};
+use crate::output;
+use crate::output::summary::{peak_memory_bytes, Summary};
+use crate::solver::path::{
+    run_path, Observer, PathError, PathOutcome, PathSettings, StepRecord, StepView,
+};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Everything that can stop a run before or while it starts.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error(transparent)]
+    Case(#[from] CaseError),
+    #[error(transparent)]
+    Mesh(#[from] MeshError),
+    #[error(transparent)]
+    Path(#[from] PathError),
+    #[error("{context}: {source}")]
+    Io {
+        context: String,
+        source: std::io::Error,
+    },
+}
+
+fn io_context(context: impl Into<String>) -> impl FnOnce(std::io::Error) -> Error {
+    let context = context.into();
+    move |source| Error::Io { context, source }
+}
+
+/// Options of `czfem run` that override the case file.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Output folder (default: `[output] dir`, else `out/<case name>`).
+    pub out_dir: Option<PathBuf>,
+    /// Element size for gmsh (m).
+    pub size: Option<f64>,
+    /// gmsh random seed.
+    pub seed: Option<u64>,
+    /// No progress bar and no report on stdout.
+    pub quiet: bool,
+}
+
+/// The mesh of a case. `size`/`seed` (command line) override the case; a `.msh` case meshed at another size
+/// uses the `.geo` of the same name beside it.
+pub fn load_mesh(case: &Case, size: Option<f64>, seed: Option<u64>) -> Result<Mesh, Error> {
+    let path = case.mesh_path();
+    let is_geo = path.extension().is_some_and(|e| e == "geo");
+    let (size, seed) = (size.or(case.mesh.size), seed.or(case.mesh.seed));
+    if is_geo {
+        return Ok(mesh::gmsh::mesh_geo(&path, size, seed)?);
+    }
+    if size.is_some() || seed.is_some() {
+        let geo = path.with_extension("geo");
+        if !geo.exists() {
+            return Err(case
+                .invalid(
+                    "mesh.file",
+                    format!(
+                        "--size/--seed need a .geo to mesh; {} does not exist",
+                        geo.display()
+                    ),
+                )
+                .into());
+        }
+        return Ok(mesh::gmsh::mesh_geo(&geo, size, seed)?);
+    }
+    Ok(mesh::msh::read_msh(&path)?)
+}
+
+/// Builds the laced mesh and the model of a case.
+pub fn prepare(case: &Case, size: Option<f64>, seed: Option<u64>) -> Result<Model, Error> {
+    let mesh = load_mesh(case, size, seed)?;
+    let laced = lace(case, &mesh)?;
+    Ok(build_model(case, laced)?)
+}
+
+/// Inserts the case's interfaces into `mesh`.
+pub fn lace(case: &Case, mesh: &Mesh) -> Result<LacedMesh, Error> {
+    Ok(mesh::insert_interfaces(
+        mesh,
+        &insert_rule(&case.interfaces.insert),
+    )?)
+}
+
+/// Initial platen displacement per unit load factor of the same mesh and loading without interfaces.
+fn continuum_platen_rate(case: &Case, mesh: &Mesh) -> Result<Option<f64>, Error> {
+    let mut continuum = case.clone();
+    continuum.interfaces.insert = InsertSpec::Keyword(InsertKeyword::None);
+    continuum.interfaces.heterogeneity = None;
+    continuum.interfaces.overrides.clear();
+    let laced = lace(&continuum, mesh)?;
+    let model = build_model(&continuum, laced)?;
+    let Some(m) = model.load_platen.and_then(|p| model.platens[p].master) else {
+        return Ok(None);
+    };
+    let mut system = crate::solver::newton::System::new(&model).map_err(PathError::from)?;
+    let committed = vec![];
+    let mut state = crate::solver::newton::State::zero(&model);
+    let d_f = system
+        .reference_response(&committed, &mut state)
+        .map_err(PathError::from)?;
+    Ok(Some(d_f[m as usize]))
+}
+
+/// The result of [`run`].
+pub struct RunResult {
+    pub summary: Summary,
+    pub outcome: PathOutcome,
+    pub out_dir: PathBuf,
+    pub model: Model,
+}
+
+/// Runs a case and writes all outputs into the output folder.
+pub fn run(case: &Case, options: &RunOptions) -> Result<RunResult, Error> {
+    let started = Instant::now();
+    let out_dir = options
+        .out_dir
+        .clone()
+        .or_else(|| case.output.dir.clone())
+        .unwrap_or_else(|| PathBuf::from("out").join(case.name()));
+    std::fs::create_dir_all(out_dir.join("steps"))
+        .map_err(io_context(format!("creating {}", out_dir.display())))?;
+    let mesh = load_mesh(case, options.size, options.seed)?;
+    let model = build_model(case, lace(case, &mesh)?)?;
+    let mut summary = Summary {
+        case: model.name.clone(),
+        czfem_version: env!("CARGO_PKG_VERSION").into(),
+        status: "running".into(),
+        triangles: model.mesh.triangles.len(),
+        interfaces: model.mesh.interfaces.len(),
+        nodes: model.nodes(),
+        dofs: model.dofs.n_eq,
+        warnings: model.warnings.clone(),
+        ..Summary::default()
+    };
+    if let Some(s) = &model.stiffness_report {
+        summary.interface_alpha_min = Some(s.alpha_min);
+        summary.interface_alpha_max = Some(s.alpha_max);
+        summary.predicted_stiffness_fraction_min = Some(s.predicted_stiffness_fraction_min);
+        summary.predicted_stiffness_fraction_max = Some(s.predicted_stiffness_fraction_max);
+    }
+    let summary_path = out_dir.join("summary.json");
+    summary
+        .write(&summary_path)
+        .map_err(io_context("writing summary.json"))?;
+
+    let mut writer = output::run_writer::RunWriter::new(&model, case, &out_dir, options.quiet)
+        .map_err(io_context("preparing outputs"))?;
+    let settings = PathSettings {
+        control: case.control.clone(),
+        stop: case.stop.clone(),
+    };
+    let outcome = run_path(&model, &settings, &mut writer);
+    let outcome = match outcome {
+        Ok(o) => o,
+        Err(e) => {
+            summary.status = format!("stopped: {e}");
+            summary.wall_s = started.elapsed().as_secs_f64();
+            summary
+                .write(&summary_path)
+                .map_err(io_context("writing summary.json"))?;
+            writer.finish_progress();
+            return Err(e.into());
+        }
+    };
+    writer
+        .finish(&outcome)
+        .map_err(io_context("writing results"))?;
+
+    // Summary.
+    let records = &outcome.records;
+    let last = records
+        .last()
+        .cloned()
+        .unwrap_or_else(|| records_fallback(&model));
+    let peak = records
+        .get(outcome.peak_step)
+        .cloned()
+        .unwrap_or_else(|| last.clone());
+    summary.status = outcome.status.clone();
+    summary.steps = records.len().saturating_sub(1);
+    summary.newton_iterations = outcome.newton_iterations;
+    summary.cutbacks = outcome.cutbacks;
+    summary.nonzeros = writer.nonzeros;
+    summary.factorisations = writer.factorisations;
+    summary.assembly_s = writer.assembly_s;
+    summary.factorisation_s = writer.factorisation_s;
+    summary.peak_load_N = peak.load_n;
+    summary.peak_step = outcome.peak_step;
+    summary.dissipated_J = last.dissipated_j;
+    summary.external_work_J = last.external_work_j;
+    summary.stored_J = last.stored_j;
+    summary.energy_imbalance_rel = last.energy_imbalance_rel;
+    summary.energy_imbalance_max_rel = records
+        .iter()
+        .skip(1)
+        .map(|r| r.energy_imbalance_rel.abs())
+        .fold(0.0, f64::max);
+    summary.cracked_tension_at_peak = outcome.counts_at_peak.0;
+    summary.cracked_shear_at_peak = outcome.counts_at_peak.1;
+    summary.softening_at_peak = outcome.counts_at_peak.2;
+    summary.cracked_tension_final = last.cracked_tension;
+    summary.cracked_shear_final = last.cracked_shear;
+    summary.softening_final = last.softening_interfaces;
+    summary.first_softening = outcome.first_softening.clone();
+    summary.first_full_crack = outcome.first_full_crack.clone();
+    summary.mode_switches = outcome
+        .mode_switches
+        .iter()
+        .map(|(s, a, b)| (*s, (*a).to_string(), (*b).to_string()))
+        .collect();
+    // Initial stiffness and case-specific strengths.
+    if let (Some(rate), Some(p)) = (outcome.initial_platen_rate, model.load_platen) {
+        let force = model.platens[p].force.abs();
+        if rate != 0.0 {
+            summary.initial_stiffness_N_per_m = Some(force / rate.abs());
+        }
+        if !model.mesh.interfaces.is_empty() {
+            if let Ok(Some(r0)) = continuum_platen_rate(case, &mesh) {
+                summary.stiffness_ratio_to_continuum = Some(r0.abs() / rate.abs());
+            }
+        }
+    }
+    let (width, height) = specimen_size(case, &model);
+    let thickness = model.thickness;
+    let young = model.materials.first().map_or(0.0, |m| m.1.young);
+    match case.report.test {
+        TestKind::Brazilian => {
+            summary.brazilian_strength_Pa =
+                Some(2.0 * summary.peak_load_N / (std::f64::consts::PI * width * thickness));
+            summary.effective_modulus_Pa = summary.stiffness_ratio_to_continuum.map(|r| r * young);
+        }
+        TestKind::Ucs => {
+            summary.ucs_Pa = Some(summary.peak_load_N / (width * thickness));
+            if let Some(k) = summary.initial_stiffness_N_per_m {
+                summary.effective_modulus_Pa = Some(k * height / (width * thickness));
+            }
+        }
+        TestKind::None => {}
+    }
+    summary.wall_s = started.elapsed().as_secs_f64();
+    summary.peak_memory_bytes = peak_memory_bytes();
+    summary
+        .write(&summary_path)
+        .map_err(io_context("writing summary.json"))?;
+    Ok(RunResult {
+        summary,
+        outcome,
+        out_dir,
+        model,
+    })
+}
+
+fn records_fallback(model: &Model) -> StepRecord {
+    let _ = model;
+    StepRecord {
+        step: 0,
+        lambda: 0.0,
+        load_n: 0.0,
+        control_mode: "load",
+        platen_disp_m: 0.0,
+        monitor_m: 0.0,
+        dissipated_j: 0.0,
+        external_work_j: 0.0,
+        stored_j: 0.0,
+        iterations: 0,
+        step_size: 0.0,
+        cracked_interfaces: 0,
+        softening_interfaces: 0,
+        cracked_tension: 0,
+        cracked_shear: 0,
+        energy_imbalance_rel: 0.0,
+    }
+}
+
+/// Specimen width (disc diameter or UCS width) and height (m), from `[report]` or the mesh's bounding box.
+pub fn specimen_size(case: &Case, model: &Model) -> (f64, f64) {
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for x in &model.mesh.coords {
+        for c in 0..2 {
+            lo[c] = lo[c].min(x[c]);
+            hi[c] = hi[c].max(x[c]);
+        }
+    }
+    (
+        case.report.specimen_width.unwrap_or(hi[0] - lo[0]),
+        case.report.specimen_height.unwrap_or(hi[1] - lo[1]),
+    )
+}
+
+/// Whether any interface of the model has a cohesive (GBK) law.
+pub fn has_cohesive(model: &Model) -> bool {
+    model.laws.iter().any(|l| matches!(l, InterfaceLaw::Gbk(_)))
+}
+
+/// Reads a case file.
+pub fn load_case(path: &Path) -> Result<Case, Error> {
+    Ok(Case::load(path)?)
+}
+
+/// A no-op observer (for tests and benchmarks that need no output).
+pub struct Silent;
+
+impl Observer for Silent {
+    fn step(&mut self, _view: &StepView<'_>) -> std::io::Result<()> {
+        Ok(())
+    }
+}
