@@ -143,7 +143,11 @@ fn positive(name: &'static str, value: f64, unit: &str) -> Result<(), LawError> 
         Err(LawError::InvalidParameter {
             name,
             value,
-            requirement: format!("must be a finite number > 0 {unit}"),
+            requirement: if value == 0.0 {
+                format!("must be a finite number > 0 {unit} (missing from the table?)")
+            } else {
+                format!("must be a finite number > 0 {unit}")
+            },
         })
     }
 }
@@ -210,17 +214,20 @@ pub struct CohesiveSpec {
     /// Stiffness definition (default `{ alpha = 50 }`).
     #[serde(default)]
     pub stiffness: StiffnessSpec,
-    /// Tensile strength σt0 (Pa).
+    /// Tensile strength σt0 (Pa). Required by `law = "gbk"`; an elastic interface may omit it.
+    #[serde(default)]
     pub sigma_t0: f64,
-    /// Cohesion c0 (Pa).
+    /// Cohesion c0 (Pa). Required by `law = "gbk"`; an elastic interface may omit it.
+    #[serde(default)]
     pub c0: f64,
-    /// Friction angle φ (degrees), constant.
+    /// Friction angle φ (degrees), constant. Required by `law = "gbk"`; an elastic interface may omit it.
+    #[serde(default)]
     pub phi_deg: f64,
-    /// Mode-I fracture energy (J/m²): area under σt(κ).
-    #[serde(rename = "GfI")]
+    /// Mode-I fracture energy (J/m²): area under σt(κ). Required by `law = "gbk"`.
+    #[serde(rename = "GfI", default)]
     pub gf_i: f64,
-    /// Mode-II fracture energy (J/m²): area under c(κ).
-    #[serde(rename = "GfII")]
+    /// Mode-II fracture energy (J/m²): area under c(κ). Required by `law = "gbk"`.
+    #[serde(rename = "GfII", default)]
     pub gf_ii: f64,
     /// Softening shape of both curves (default bilinear).
     #[serde(default)]
