@@ -14,6 +14,12 @@ use crate::model::{DofSlot, Model};
 use nalgebra::{Matrix2, SVector, Vector2};
 use rayon::prelude::*;
 
+/// Stiffness added to every interface point's tangent (not to its traction), as a fraction of its elastic
+/// stiffness: a fragment whose interfaces have all softened completely carries no load and has no stiffness,
+/// so `K_T` would be singular; the floor keeps the Newton direction defined. The residual, and so every
+/// converged state, is unchanged.
+pub const TANGENT_FLOOR: f64 = 1e-6;
+
 /// Marks an entry that involves a fixed DOF (not assembled).
 const NONE: u32 = u32::MAX;
 
@@ -323,6 +329,8 @@ impl Assembler {
             let frame = &model.frames[i];
             let w = frame.weight(model.thickness);
             let r = frame.rotation();
+            let (kn, ks) = model.laws[i].stiffness();
+            let floor = Matrix2::new(TANGENT_FLOOR * kn, 0.0, 0.0, TANGENT_FLOOR * ks);
             for k in 0..2 {
                 let p = &points[i][k];
                 energies.interfaces += w * model.laws[i].stored_energy(&p.response.state, p.jump);
@@ -334,7 +342,7 @@ impl Assembler {
                 f_full[2 * b] += g[0];
                 f_full[2 * b + 1] += g[1];
                 if let Some(v) = values.as_deref_mut() {
-                    let kg = r.transpose() * p.response.tangent * r * w;
+                    let kg = r.transpose() * (p.response.tangent + floor) * r * w;
                     let pos = &self.iface_pos[i][k];
                     // block signs [[+, −], [−, +]] over (a, b), times the direction cosines of the DOFs
                     let sc = scales(model, point_dofs(a, b));

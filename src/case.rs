@@ -423,6 +423,10 @@ pub struct ControlSpec {
     /// Relative force tolerance of Newton's method.
     #[serde(default = "default_tolerance")]
     pub tolerance: f64,
+    /// Secondary relative tolerance: a step whose iterations stagnate below it is accepted (and counted in
+    /// `summary.json` as `loosely_converged_steps`).
+    #[serde(default = "default_loose_tolerance")]
+    pub loose_tolerance: f64,
     /// Force floor as a fraction of the running peak reaction (absolute floor of the residual test).
     #[serde(default = "default_force_floor")]
     pub force_floor: f64,
@@ -434,14 +438,22 @@ pub struct ControlSpec {
     /// Number of successive halvings of a failed step before the run stops.
     #[serde(default = "default_max_cutbacks")]
     pub max_cutbacks: usize,
-    /// Dissipation per step (fraction of the expected total GfI·area... as J) below which dissipation control
-    /// hands back to indirect displacement control (auto mode); default chosen from the model.
+    /// Dissipation per step (J) above which auto mode switches to dissipation control, and below which it
+    /// hands back to displacement-type control; default 1e-4 × the external work when dissipation starts.
     #[serde(default)]
     pub dissipation_threshold: Option<f64>,
+    /// Accuracy of the energy ledger: a step is rejected and retried smaller when its imbalance
+    /// `ΔW − ΔS − ΔD` exceeds this fraction of `max(ΔD, D/50)` (the implicit update integrates dissipation to
+    /// first order; this bounds the accumulated imbalance to about this fraction of the dissipated energy).
+    #[serde(default = "default_energy_tolerance")]
+    pub energy_tolerance: f64,
 }
 
 fn default_tolerance() -> f64 {
     1e-6
+}
+fn default_loose_tolerance() -> f64 {
+    1e-4
 }
 fn default_force_floor() -> f64 {
     1e-3
@@ -455,6 +467,9 @@ fn default_optimal_iterations() -> usize {
 fn default_max_cutbacks() -> usize {
     10
 }
+fn default_energy_tolerance() -> f64 {
+    4e-3
+}
 
 impl Default for ControlSpec {
     fn default() -> Self {
@@ -467,11 +482,13 @@ impl Default for ControlSpec {
             target_load_factor: None,
             initial_increment: None,
             tolerance: default_tolerance(),
+            loose_tolerance: default_loose_tolerance(),
             force_floor: default_force_floor(),
             max_iterations: default_max_iterations(),
             optimal_iterations: default_optimal_iterations(),
             max_cutbacks: default_max_cutbacks(),
             dissipation_threshold: None,
+            energy_tolerance: default_energy_tolerance(),
         }
     }
 }
@@ -789,6 +806,9 @@ impl Case {
                 format!("must lie in (0, 1), got {}", c.tolerance),
             ));
         }
+        if !(c.loose_tolerance > 0.0 && c.loose_tolerance < 1.0) {
+            return Err(self.invalid("control.loose_tolerance", format!("must lie in (0, 1), got {}", c.loose_tolerance)));
+        }
         if !(c.force_floor >= 0.0 && c.force_floor < 1.0) {
             return Err(self.invalid(
                 "control.force_floor",
@@ -822,6 +842,9 @@ impl Case {
                     "give a non-empty list of finite values (m)",
                 ));
             }
+        }
+        if !(c.energy_tolerance > 0.0 && c.energy_tolerance <= 1.0) {
+            return Err(self.invalid("control.energy_tolerance", format!("must lie in (0, 1], got {}", c.energy_tolerance)));
         }
         if c.load_steps == Some(0) {
             return Err(self.invalid("control.load_steps", "must be at least 1"));

@@ -190,6 +190,8 @@ pub fn run(case: &Case, options: &RunOptions) -> Result<RunResult, Error> {
     summary.steps = records.len().saturating_sub(1);
     summary.newton_iterations = outcome.newton_iterations;
     summary.cutbacks = outcome.cutbacks;
+    summary.accuracy_rejections = outcome.accuracy_rejections;
+    summary.loosely_converged_steps = outcome.loose_steps;
     summary.nonzeros = writer.nonzeros;
     summary.factorisations = writer.factorisations;
     summary.assembly_s = writer.assembly_s;

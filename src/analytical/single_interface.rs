@@ -26,7 +26,7 @@ pub fn mode_i_work(p: &GbkParams) -> f64 {
 
 /// κ (m) beyond which σt_e is negligible (exactly 0 for finite laws; 60 GfI/σt0 for the exponential).
 fn tensile_end(p: &GbkParams) -> f64 {
-    let e = p.softening().end(p.sigma_t0(), p.gf_i());
+    let e = p.tension_end();
     if e.is_finite() {
         e
     } else {
@@ -157,7 +157,7 @@ pub fn mode_ii_work(p: &GbkParams, sigma_n: f64, kappa_end: f64) -> ModeIIWork {
 fn breakpoints(p: &GbkParams, end: f64) -> Vec<f64> {
     let s = p.softening();
     let mut v = vec![0.0, end];
-    v.extend(s.kinks(p.sigma_t0(), p.gf_i()));
+    v.extend(p.tension_kinks());
     v.extend(s.kinks(p.c0(), p.gf_ii()));
     v.push(p.u_dil());
     // where the tension cap switches (c = μσt): sign changes on a fine scan, refined by bisection

@@ -1,6 +1,8 @@
-//! Atomic file writes: write a temporary file next to the target, flush and sync it, then rename it over
-//! the target. A reader therefore sees either the old complete file or the new complete file, never a
-//! half-written one, even if the writer crashes. Every writer of the project goes through here.
+//! Atomic file writes: write a temporary file next to the target, flush it, then rename it over the target.
+//! A reader therefore sees either the old complete file or the new complete file, never a half-written one,
+//! even if the writer crashes. Every writer of the project goes through here. The data are not fsync'ed (a
+//! run writes hundreds of step files and fsync costs tens of ms each here): the guarantee covers a crash of
+//! czfem, not a power loss of the machine.
 //!
 //! The temporary file is `.<name>.tmp-<pid>-<n>` in the target's directory (same file system, so the rename
 //! is atomic); it is removed if writing fails. The target's directory must exist.
@@ -95,7 +97,6 @@ where
     let mut w = BufWriter::with_capacity(1 << 20, file);
     fill(&mut w).map_err(io_err)?;
     let file: File = w.into_inner().map_err(|e| io_err(e.into_error()))?;
-    file.sync_all().map_err(io_err)?;
     drop(file);
     fs::rename(&tmp, path).map_err(io_err)?;
     guard.armed = false;

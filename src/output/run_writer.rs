@@ -16,9 +16,8 @@ use crate::output::pvd::{step_file_name, PvdWriter};
 use crate::output::vtu::{
     interface_quads, write_vtu, CellArray, Encoding, PointArray, Values, VtuGrid,
 };
-use crate::solver::path::{
-    interface_damage, interface_mode, Observer, PathOutcome, StepRecord, StepView,
-};
+use crate::cracks::{interface_damage, interface_mode};
+use crate::solver::path::{Observer, PathOutcome, StepRecord, StepView};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::HashMap;
 use std::io;

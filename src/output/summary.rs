@@ -25,6 +25,10 @@ pub struct Summary {
     pub newton_iterations: usize,
     pub factorisations: usize,
     pub cutbacks: usize,
+    /// Converged steps rejected by the energy-accuracy test and retried smaller.
+    pub accuracy_rejections: usize,
+    /// Steps accepted on the secondary Newton tolerance (`control.loose_tolerance`).
+    pub loosely_converged_steps: usize,
     /// Largest load of the path (N, for the case's thickness).
     pub peak_load_N: f64,
     pub peak_step: usize,

@@ -58,12 +58,14 @@ pub struct Linearised {
 }
 
 impl Constraint<'_> {
-    /// Evaluates the constraint for the trial increment `(da, dlambda)` and trial point results.
+    /// Evaluates the constraint at the trial unknowns `a` (increment `da`, `dlambda` from the committed state)
+    /// and trial point results.
     pub fn linearise(
         &self,
         model: &Model,
         committed: &[[GbkState; 2]],
         points: &[[PointResult; 2]],
+        a: &[f64],
         da: &[f64],
         dlambda: f64,
     ) -> Linearised {
@@ -75,13 +77,10 @@ impl Constraint<'_> {
                 scale: target.abs(),
             },
             Constraint::Linear { c, target } => {
-                let g = c.iter().zip(da).map(|(a, b)| a * b).sum::<f64>() - target;
-                Linearised {
-                    g,
-                    h: Some(c.to_vec()),
-                    w: 0.0,
-                    scale: target.abs(),
-                }
+                let g = c.iter().zip(da).map(|(x, y)| x * y).sum::<f64>() - target;
+                // an increment tiny against the accumulated value cannot be met better than round-off
+                let total: f64 = c.iter().zip(a).map(|(x, y)| (x * y).abs()).sum();
+                Linearised { g, h: Some(c.to_vec()), w: 0.0, scale: target.abs().max(1e-9 * total) }
             }
             Constraint::Dissipation { target } => {
                 let d = dissipation(model, points);

@@ -38,6 +38,17 @@ pub struct NewtonSettings {
     /// Absolute force floor `F_floor` (N).
     pub force_floor: f64,
     pub max_iterations: usize,
+    /// Secondary relative tolerance: an iteration that stagnates or runs out of iterations below it is
+    /// accepted (non-smooth points switching branch can keep the residual from reaching `tolerance`).
+    pub loose_tolerance: f64,
+}
+
+/// How a step converged.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Converged {
+    pub iterations: usize,
+    /// Accepted on the secondary tolerance.
+    pub loose: bool,
 }
 
 /// The assembled system and its workspaces, reused by every iteration of every step.
@@ -113,11 +124,43 @@ impl<'m> System<'m> {
         state: &mut State,
         matrix: bool,
     ) -> Result<(f64, f64), NewtonFailure> {
+        self.evaluate_against(committed, state, matrix, None)
+    }
+
+    /// [`Self::evaluate`]; with `previous` (the point results of the previous iterate), a point whose regime
+    /// changed since then gets the secant (Broyden) update of its tangent through both states,
+    /// `D ← D + ((Δt − D Δu) Δuᵀ)/|Δu|²`. A consistent tangent is exact only on one side of a regime switch
+    /// (loading/unloading, contact, corner); at the many points that flip between two iterations of a
+    /// softening structure the secant spans the kink and stops Newton's method from cycling. Only the
+    /// matrix changes: the residual, and so the converged state, is exact.
+    fn evaluate_against(
+        &mut self,
+        committed: &[[GbkState; 2]],
+        state: &mut State,
+        matrix: bool,
+        previous: Option<&[[PointResult; 2]]>,
+    ) -> Result<(f64, f64), NewtonFailure> {
         let t0 = std::time::Instant::now();
         let model = self.model;
         model.dofs.expand(&state.a, &mut self.u_full);
         self.assembler
             .update_points(model, committed, &self.u_full, &mut state.points)?;
+        if let Some(prev) = previous {
+            for (now, before) in state.points.iter_mut().zip(prev) {
+                for (p, q) in now.iter_mut().zip(before) {
+                    if p.response.regime == q.response.regime {
+                        continue;
+                    }
+                    let du = p.jump - q.jump;
+                    let n2 = du.norm_squared();
+                    if n2 > 0.0 {
+                        let dt = p.response.traction - q.response.traction;
+                        let d = p.response.tangent;
+                        p.response.tangent = d + (dt - d * du) * du.transpose() / n2;
+                    }
+                }
+            }
+        }
         let values = if matrix {
             Some(self.values.as_mut_slice())
         } else {
@@ -164,8 +207,39 @@ impl<'m> System<'m> {
         Ok(df.to_vec())
     }
 
+    /// Evaluates `state` and its constraint: the relative residual and the linearised constraint.
+    #[allow(clippy::too_many_arguments)]
+    fn measure(
+        &mut self,
+        committed: &[[GbkState; 2]],
+        start: &State,
+        state: &mut State,
+        constraint: &Constraint<'_>,
+        settings: &NewtonSettings,
+        previous: Option<&[[PointResult; 2]]>,
+    ) -> Result<(f64, Linearised), NewtonFailure> {
+        let (rnorm, fnorm) = self.evaluate_against(committed, state, true, previous)?;
+        let rel = rnorm / fnorm.max(settings.force_floor).max(f64::MIN_POSITIVE);
+        if !rel.is_finite() {
+            return Err(NewtonFailure::NotFinite);
+        }
+        let da: Vec<f64> = state.a.iter().zip(&start.a).map(|(a, b)| a - b).collect();
+        let lin =
+            constraint.linearise(
+            self.model,
+            committed,
+            &state.points,
+            &state.a,
+            &da,
+            state.lambda - start.lambda,
+        );
+        Ok((rel, lin))
+    }
+
     /// Iterates from `state` (the predictor, relative to the committed `start`) until the residual and the
-    /// constraint converge. On failure `state` is left in an undefined trial state; the caller restores it.
+    /// constraint converge. Each correction is damped by backtracking (halving, up to 4 times) when it
+    /// does not decrease `rel + |g|/scale(g)`: softening points switching branch make full Newton steps
+    /// overshoot. On failure `state` is left in an undefined trial state; the caller restores it.
     pub fn iterate(
         &mut self,
         committed: &[[GbkState; 2]],
@@ -173,34 +247,45 @@ impl<'m> System<'m> {
         state: &mut State,
         constraint: &Constraint<'_>,
         settings: &NewtonSettings,
-    ) -> Result<usize, NewtonFailure> {
+    ) -> Result<Converged, NewtonFailure> {
         let n = self.model.dofs.n_eq;
-        let mut da = vec![0.0; n];
+        let loose_ok = |rel: f64, lin: &Linearised| {
+            rel <= settings.loose_tolerance
+                && lin.g.abs() <= settings.loose_tolerance * lin.scale.max(f64::MIN_POSITIVE)
+        };
+        let merit = |rel: f64, lin: &Linearised| rel + lin.g.abs() / lin.scale.max(f64::MIN_POSITIVE);
+        let (mut rel, mut lin) = self.measure(committed, start, state, constraint, settings, None)?;
         let mut first = None;
         let mut history: Vec<f64> = Vec::new();
+        let mut delta_a = vec![0.0; n];
+        let mut previous_points: Option<Vec<[PointResult; 2]>> = None;
         for it in 0..=settings.max_iterations {
-            let (rnorm, fnorm) = self.evaluate(committed, state, true)?;
-            let scale = fnorm.max(settings.force_floor).max(f64::MIN_POSITIVE);
-            let rel = rnorm / scale;
-            if !rel.is_finite() {
-                return Err(NewtonFailure::NotFinite);
+            if debug_points() && it >= 3 {
+                if let Some(prev) = &previous_points {
+                    debug_switches(self.model, committed, prev, &state.points);
+                }
             }
-            for e in 0..n {
-                da[e] = state.a[e] - start.a[e];
+            if debug_points() {
+                previous_points = Some(state.points.clone());
             }
-            let lin: Linearised = constraint.linearise(
-                self.model,
-                committed,
-                &state.points,
-                &da,
-                state.lambda - start.lambda,
-            );
-            let g_ok = lin.g.abs() <= settings.tolerance * lin.scale.max(f64::MIN_POSITIVE)
-                || lin.g == 0.0;
+            let g_ok = lin.g.abs() <= settings.tolerance * lin.scale.max(f64::MIN_POSITIVE) || lin.g == 0.0;
+            if debug_enabled() {
+                let mut regimes = std::collections::BTreeMap::new();
+                for p in state.points.iter().flatten() {
+                    *regimes.entry(p.response.regime.name()).or_insert(0usize) += 1;
+                }
+                eprintln!(
+                    "    it {it:2}: rel {rel:.3e}  g {:.3e} (scale {:.3e})  λ {:.6e}  {regimes:?}",
+                    lin.g, lin.scale, state.lambda
+                );
+            }
             if it > 0 && rel <= settings.tolerance && g_ok {
-                return Ok(it);
+                return Ok(Converged { iterations: it, loose: false });
             }
             if it == settings.max_iterations {
+                if loose_ok(rel, &lin) {
+                    return Ok(Converged { iterations: it, loose: true });
+                }
                 return Err(NewtonFailure::MaxIterations(it, rel));
             }
             // Divergence is judged against the residual after the first correction (the predictor's one):
@@ -214,10 +299,13 @@ impl<'m> System<'m> {
                 }
             }
             history.push(rel);
-            if it >= 8 {
+            if it >= 10 {
                 let old = history[history.len() - 6];
                 if rel > 0.9 * old && rel > 1e3 * settings.tolerance {
                     return Err(NewtonFailure::Stagnating(rel));
+                }
+                if rel > 0.9 * old && loose_ok(rel, &lin) {
+                    return Ok(Converged { iterations: it, loose: true });
                 }
             }
             let (df, dr) = self.solve_bordered()?;
@@ -234,15 +322,98 @@ impl<'m> System<'m> {
                 return Err(NewtonFailure::NotFinite);
             }
             for e in 0..n {
-                state.a[e] += dr[e] + dl * df[e];
+                delta_a[e] = dr[e] + dl * df[e];
             }
-            state.lambda += dl;
+            // Backtracking along (δa, δλ).
+            let base = state.clone();
+            let m0 = merit(rel, &lin);
+            let mut best: Option<(f64, f64)> = None; // (merit, alpha)
+            let mut alpha = 1.0;
+            let mut accepted = false;
+            for ls in 0..5 {
+                for e in 0..n {
+                    state.a[e] = base.a[e] + alpha * delta_a[e];
+                }
+                state.lambda = base.lambda + alpha * dl;
+                match self.measure(committed, start, state, constraint, settings, Some(&base.points)) {
+                    Ok((r, l)) => {
+                        let m = merit(r, &l);
+                        if m < m0 || it == 0 || r <= settings.tolerance {
+                            rel = r;
+                            lin = l;
+                            accepted = true;
+                            break;
+                        }
+                        if best.is_none_or(|b| m < b.0) {
+                            best = Some((m, alpha));
+                        }
+                    }
+                    Err(NewtonFailure::Law(_)) if ls < 4 => {}
+                    Err(e) => return Err(e),
+                }
+                alpha *= 0.5;
+            }
+            if !accepted {
+                // no decrease: take the best damped step (or the full one) and let the iteration go on
+                let alpha = best.map_or(1.0, |b| b.1);
+                for e in 0..n {
+                    state.a[e] = base.a[e] + alpha * delta_a[e];
+                }
+                state.lambda = base.lambda + alpha * dl;
+                let (r, l) = self.measure(committed, start, state, constraint, settings, Some(&base.points))?;
+                rel = r;
+                lin = l;
+            }
         }
-        Err(NewtonFailure::MaxIterations(
-            settings.max_iterations,
-            f64::NAN,
-        ))
+        Err(NewtonFailure::MaxIterations(settings.max_iterations, f64::NAN))
     }
+}
+
+/// `CZFEM_DEBUG_POINTS=1` prints the points whose regime changed between iterations and scans the law
+/// between their two jumps for traction jumps (diagnostics).
+fn debug_points() -> bool {
+    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ON.get_or_init(|| std::env::var_os("CZFEM_DEBUG_POINTS").is_some())
+}
+
+fn debug_switches(model: &Model, committed: &[[GbkState; 2]], prev: &[[PointResult; 2]], now: &[[PointResult; 2]]) {
+    for (i, (p, q)) in prev.iter().zip(now).enumerate() {
+        for k in 0..2 {
+            if p[k].response.regime == q[k].response.regime {
+                continue;
+            }
+            let c = &committed[i][k];
+            // largest traction jump along the segment between the two jumps
+            let mut worst = (0.0, 0.0);
+            let mut last: Option<nalgebra::Vector2<f64>> = None;
+            for s in 0..=400 {
+                let x = s as f64 / 400.0;
+                let j = p[k].jump * (1.0 - x) + q[k].jump * x;
+                if let Ok(r) = model.laws[i].update(c, j) {
+                    if let Some(t0) = last {
+                        let d: f64 = (r.traction - t0).norm();
+                        if d > worst.0 {
+                            worst = (d, x);
+                        }
+                    }
+                    last = Some(r.traction);
+                }
+            }
+            eprintln!(
+                "      point {i}/{k}: {:?} -> {:?}  open {} κ {:.4e} D {:.3}  jump ({:.4e},{:.4e}) -> ({:.4e},{:.4e})  t ({:.4e},{:.4e}) -> ({:.4e},{:.4e})  max Δt on segment {:.3e} at {:.3}",
+                p[k].response.regime, q[k].response.regime, c.open, c.kappa, c.d,
+                p[k].jump[0], p[k].jump[1], q[k].jump[0], q[k].jump[1],
+                p[k].response.traction[0], p[k].response.traction[1], q[k].response.traction[0], q[k].response.traction[1],
+                worst.0, worst.1
+            );
+        }
+    }
+}
+
+/// `CZFEM_DEBUG_NEWTON=1` prints every iteration (diagnostics).
+fn debug_enabled() -> bool {
+    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ON.get_or_init(|| std::env::var_os("CZFEM_DEBUG_NEWTON").is_some())
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {

@@ -1,16 +1,26 @@
 //! Path following: steps, automatic switching of the constraint, step-size adaptation, cut-back with full
 //! roll-back of history, stop rules and the energy ledger.
 //!
-//! Committed history changes only after a converged step; a failed step leaves it bit-identical (the trial
-//! state is a separate copy). The energy ledger per step: external work by the trapezoid rule over node
-//! DOFs, `ΔW = ½ (f_n + f_{n+1})·(u_{n+1} − u_n)` with the (equilibrated) internal forces, stored energy
-//! (bulk + interfaces) and dissipated energy `Σ w ΔD` of the law.
+//! Committed history changes only after a converged step; a failed or rejected step leaves it bit-identical
+//! (the trial state is a separate copy). The energy ledger per step: external work by the trapezoid rule over
+//! node DOFs, `ΔW = ½ (f_n + f_{n+1})·(u_{n+1} − u_n)` with the (equilibrated) internal forces, stored energy
+//! (bulk + interfaces) and dissipated energy `Σ w ΔD` of the law. The implicit law update integrates the
+//! dissipation to first order in the step, so a converged step whose own imbalance `ΔW − ΔS − ΔD` exceeds
+//! `energy_tolerance · max(ΔD, D/50)` is rejected and retried smaller: accuracy is part of convergence.
+//!
+//! `auto` mode: load control while every point is elastic; indirect displacement control on the case's monitor
+//! (else displacement control of the load platen) from the first inelastic step, or when load steps fail
+//! (a limit point); dissipation control once a step dissipates more than a threshold; back to displacement-type
+//! control when dissipation stalls or its constraint turns singular (everything softened).
 
 use super::control::{Constraint, Mode};
-use super::newton::{NewtonFailure, NewtonSettings, State, System};
+use super::newton::{Converged, NewtonFailure, NewtonSettings, State, System};
 use crate::case::{ControlMode, ControlSpec, StopSpec};
-use crate::law::gbk::{gbk_tension_damage, GbkParams, GbkState, Regime};
-use crate::model::{InterfaceLaw, Model};
+use crate::cracks::{centroid_of, crack_counts, interface_midpoint, interface_mode};
+use crate::law::gbk::{gbk_elastic, gbk_yield, GbkState, Regime};
+use crate::model::{DofSlot, InterfaceLaw, Model};
+use nalgebra::Vector2;
+use rayon::prelude::*;
 
 /// One converged step (a row of `path.csv`).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -30,11 +40,11 @@ pub struct StepRecord {
     pub iterations: usize,
     /// Prescribed increment of this step in the mode's unit (λ, m or J).
     pub step_size: f64,
-    /// Interfaces with both points cracked (tensile strength exhausted, see [`point_cracked`]).
+    /// Interfaces with both points cracked (tensile strength exhausted, see [`crate::cracks`]).
     pub cracked_interfaces: usize,
     /// Interfaces with at least one point softened (κ > 0).
     pub softening_interfaces: usize,
-    /// Fully cracked interfaces classified as tension (κ_n ≥ κ_s) and shear failures.
+    /// Cracked interfaces classified as tension (κ_n ≥ κ_s) and shear failures.
     pub cracked_tension: usize,
     pub cracked_shear: usize,
     /// `(W − stored − dissipated) / max(W, stored + dissipated)`.
@@ -77,7 +87,7 @@ pub struct PathSettings {
 pub struct FirstCrack {
     pub step: usize,
     pub load_n: f64,
-    /// Mean position of the first softening interfaces (m).
+    /// Mean position of the interfaces concerned (m).
     pub position_m: [f64; 2],
     pub interfaces: usize,
 }
@@ -93,11 +103,16 @@ pub struct PathOutcome {
     pub newton_iterations: usize,
     pub first_softening: Option<FirstCrack>,
     pub first_full_crack: Option<FirstCrack>,
-    /// Positions (m) of the first fully cracked interfaces.
+    /// Positions (m) of the first cracked interfaces.
     pub first_full_crack_positions: Vec<[f64; 2]>,
     /// Counts at the peak step: (cracked tension, cracked shear, softening).
     pub counts_at_peak: (usize, usize, usize),
+    /// Failed step attempts that were cut back.
     pub cutbacks: usize,
+    /// Converged steps rejected by the energy-accuracy test and retried smaller.
+    pub accuracy_rejections: usize,
+    /// Steps accepted on the secondary (loose) tolerance.
+    pub loose_steps: usize,
     pub mode_switches: Vec<(usize, &'static str, &'static str)>,
     /// Load platen displacement per unit λ of the initial tangent (m), along the platen direction.
     pub initial_platen_rate: Option<f64>,
@@ -116,659 +131,33 @@ pub enum PathError {
     Output(#[from] std::io::Error),
 }
 
-/// A point is cracked once its (effective) tensile strength is exhausted: the interface can no longer carry
-/// tension, a macro-crack in the rock-mechanics sense (its cohesion may remain in compression-shear).
-pub fn point_cracked(p: &GbkParams, q: &GbkState) -> bool {
-    gbk_tension_damage(p, q) >= 1.0 - 1e-9
-}
-
-/// Crack counts of a set of point states.
-fn crack_counts(model: &Model, committed: &[[GbkState; 2]]) -> (usize, usize, usize) {
-    let (mut tension, mut shear, mut softening) = (0, 0, 0);
-    for (i, q) in committed.iter().enumerate() {
-        let InterfaceLaw::Gbk(p) = &model.laws[i] else {
-            continue;
-        };
-        if q[0].kappa > 0.0 || q[1].kappa > 0.0 {
-            softening += 1;
-        }
-        if point_cracked(p, &q[0]) && point_cracked(p, &q[1]) {
-            if q[0].kappa_n + q[1].kappa_n >= q[0].kappa_s + q[1].kappa_s {
-                tension += 1;
-            } else {
-                shear += 1;
-            }
-        }
-    }
-    (tension, shear, softening)
-}
-
-/// Mean tensile softening `1 − σt_e(κ)/σt_e(0)` of an interface, in [0, 1].
-pub fn interface_damage(model: &Model, i: usize, q: &[GbkState; 2]) -> f64 {
-    match &model.laws[i] {
-        InterfaceLaw::Gbk(p) => 0.5 * (gbk_tension_damage(p, &q[0]) + gbk_tension_damage(p, &q[1])),
-        InterfaceLaw::Elastic { .. } => 0.0,
-    }
-}
-
-/// Mode code of an interface: 0 intact, ±1 softening, ±2 cracked (see [`point_cracked`]); positive = tension-dominated
-/// (κ_n ≥ κ_s), negative = shear-dominated.
-pub fn interface_mode(model: &Model, i: usize, q: &[GbkState; 2]) -> f64 {
-    let InterfaceLaw::Gbk(p) = &model.laws[i] else {
-        return 0.0;
-    };
-    let sign = if q[0].kappa_n + q[1].kappa_n >= q[0].kappa_s + q[1].kappa_s {
-        1.0
-    } else {
-        -1.0
-    };
-    if point_cracked(p, &q[0]) && point_cracked(p, &q[1]) {
-        2.0 * sign
-    } else if q[0].kappa > 0.0 || q[1].kappa > 0.0 {
-        sign
-    } else {
-        0.0
-    }
-}
-
-fn centroid_of(model: &Model, ids: &[usize]) -> [f64; 2] {
-    let mut c = [0.0; 2];
-    for &i in ids {
-        let n = model.mesh.interfaces[i].nodes;
-        for k in 0..2 {
-            c[k] += 0.5 * (model.mesh.coords[n[0]][k] + model.mesh.coords[n[1]][k]);
-        }
-    }
-    c.map(|v| v / ids.len().max(1) as f64)
-}
-
-/// Midpoint of interface `i` (m).
-pub fn interface_midpoint(model: &Model, i: usize) -> [f64; 2] {
-    centroid_of(model, &[i])
-}
-
-/// Step sizes per mode, adapted independently.
+/// Prescribed increments per mode, adapted independently (λ, m, m, J).
 #[derive(Clone, Copy, Debug)]
 struct Sizes {
     load: f64,
-    eta: f64,
-    tau: f64,
+    monitor: f64,
+    platen: f64,
+    dissipation: f64,
 }
 
-/// Runs the path-following analysis of `model`.
-pub fn run_path(
-    model: &Model,
-    settings: &PathSettings,
-    observer: &mut dyn Observer,
-) -> Result<PathOutcome, PathError> {
-    let ctl = &settings.control;
-    let stop = &settings.stop;
-    let mut system = System::new(model)?;
-    let n_if = model.mesh.interfaces.len();
-    let mut committed = vec![[GbkState::default(); 2]; n_if];
-    let mut state = State::zero(model);
-    let has_cohesive = model.laws.iter().any(|l| matches!(l, InterfaceLaw::Gbk(_)));
-    let f_ref_norm = model
-        .reference_load
-        .iter()
-        .map(|v| v * v)
-        .sum::<f64>()
-        .sqrt();
-    if f_ref_norm == 0.0 {
-        return Err(PathError::Config(
-            "the reference load is zero: give a platen a `force` or add a load with scale = \"lambda\"".into(),
-        ));
-    }
-    let load_platen = model.load_platen;
-    let load_sign = load_platen.map_or(1.0, |p| model.platens[p].force.signum());
-    let platen_master = load_platen.and_then(|p| model.platens[p].master);
-    let monitor = match &ctl.monitor {
-        Some(name) => Some(
-            model
-                .monitor(name)
-                .ok_or_else(|| PathError::Config(format!("no monitor `{name}`")))?,
-        ),
-        None => None,
-    };
-    let monitor_c = monitor.map(|m| model.monitors[m].equation_vector(&model.dofs));
-    let master_c = platen_master.map(|m| {
-        let mut c = vec![0.0; model.dofs.n_eq];
-        c[m as usize] = 1.0;
-        c
-    });
-    // Which modes are available.
-    let mode_requested = ctl.mode;
-    if mode_requested == ControlMode::Displacement && master_c.is_none() {
-        return Err(PathError::Config(
-            "displacement control needs a loaded, non-fixed platen (control.platen)".into(),
-        ));
-    }
-    if mode_requested == ControlMode::Indirect && monitor_c.is_none() {
-        return Err(PathError::Config(
-            "indirect control needs control.monitor".into(),
-        ));
-    }
-
-    let newton = |peak_force: f64| NewtonSettings {
-        tolerance: ctl.tolerance,
-        force_floor: ctl.force_floor * peak_force,
-        max_iterations: ctl.max_iterations,
-    };
-
-    // Initial equilibrium under constant loads / prescribed values (λ = 0).
-    let nonzero_fixed = model
-        .dofs
-        .slots
-        .iter()
-        .any(|s| matches!(s, crate::model::DofSlot::Fixed(v) if *v != 0.0));
-    let constant = model.constant_load.iter().any(|v| *v != 0.0);
-    if nonzero_fixed || constant {
-        let start = state.clone();
-        let settings0 = NewtonSettings {
-            force_floor: f_ref_norm * 1e-9,
-            ..newton(f_ref_norm)
-        };
-        system.iterate(
-            &committed,
-            &start,
-            &mut state,
-            &Constraint::Load { target: 0.0 },
-            &settings0,
-        )?;
-        for (c, p) in committed.iter_mut().zip(&state.points) {
-            *c = [p[0].response.state, p[1].response.state];
-        }
-    } else {
-        system.evaluate(&committed, &mut state, false)?;
-    }
-
-    // Elastic predictor: response to the reference load and the load factor of first yield.
-    let mut probe = state.clone();
-    let d_f = system.reference_response(&committed, &mut probe)?;
-    system.evaluate(&committed, &mut state, false)?;
-    let lambda_yield = first_yield(model, &committed, &system, &d_f, &state);
-    let monitor_rate = monitor_c.as_ref().map(|c| dot(c, &d_f));
-    let platen_rate = platen_master.map(|m| d_f[m as usize]);
-    let target = ctl.target_load_factor;
-    let elastic_target = target.unwrap_or(1.0);
-    let lambda_scale = if lambda_yield.is_finite() {
-        lambda_yield
-    } else {
-        elastic_target
-    };
-    let first_dlambda = match (ctl.initial_increment, ctl.load_steps) {
-        (Some(v), _) if matches!(mode_requested, ControlMode::Load | ControlMode::Auto) => v,
-        (_, Some(n)) => elastic_target / n as f64,
-        _ if has_cohesive && lambda_yield.is_finite() => 0.9 * lambda_yield,
-        _ => elastic_target,
-    };
-    let mut sizes = Sizes {
-        load: first_dlambda,
-        eta: 0.02 * lambda_scale * monitor_rate.or(platen_rate).unwrap_or(0.0).abs(),
-        tau: 0.0,
-    };
-    if let (Some(v), ControlMode::Indirect | ControlMode::Displacement) =
-        (ctl.initial_increment, mode_requested)
-    {
-        sizes.eta = v.abs();
-    }
-    let mut eta_master = 0.02 * lambda_scale * platen_rate.unwrap_or(0.0).abs();
-    if let (Some(v), ControlMode::Displacement) = (ctl.initial_increment, mode_requested) {
-        eta_master = v.abs();
-    }
-    let monitor_sign = monitor_rate.map_or(1.0, |r| if r < 0.0 { -1.0 } else { 1.0 });
-    let master_sign = platen_rate.map_or(1.0, |r| if r < 0.0 { -1.0 } else { 1.0 });
-
-    let mut mode = match mode_requested {
-        ControlMode::Auto | ControlMode::Load => Mode::Load,
-        ControlMode::Displacement => Mode::Displacement,
-        ControlMode::Indirect => Mode::Indirect,
-        ControlMode::Dissipation => Mode::Dissipation,
-    };
-    let auto = mode_requested == ControlMode::Auto;
-    if mode == Mode::Dissipation {
-        return Err(PathError::Config(
-            "dissipation control cannot start from an elastic state; use mode = \"auto\"".into(),
-        ));
-    }
-
-    // Ledger and bookkeeping.
-    let mut external_work = 0.0;
-    let mut dissipated = 0.0;
-    let mut interface_dissipation = vec![0.0; n_if];
-    let mut u_prev = system.u_full.clone();
-    let mut f_prev = system.f_full.clone();
-    let mut records = Vec::new();
-    let mut peak_load = 0.0f64;
-    let mut peak_step = 0;
-    let mut peak_force_norm = 0.0f64;
-    let mut newton_iterations = 0;
-    let mut cutbacks_total = 0;
-    let mut first_softening = None;
-    let mut first_full_crack = None;
-    let mut first_full_positions = Vec::new();
-    let mut counts_at_peak = (0, 0, 0);
-    let mut mode_switches = Vec::new();
-    let mut prev_increment: Option<(Vec<f64>, f64, f64)> = None; // (Δa, Δλ, ΔD) of the last step
-    let dissipation_threshold = ctl.dissipation_threshold;
-    let mut dissipation_scale = 0.0f64;
-
-    let record = |step: usize,
-                  state: &State,
-                  system: &System,
-                  mode: Mode,
-                  iterations: usize,
-                  step_size: f64,
-                  external_work: f64,
-                  dissipated: f64,
-                  committed: &[[GbkState; 2]]| {
-        let load_n = match load_platen {
-            Some(p) => state.lambda * model.platens[p].force.abs(),
-            None => state.lambda * f_ref_norm,
-        };
-        let platen_disp_m = platen_master.map_or(0.0, |m| load_sign * state.a[m as usize]);
-        let monitor_m = monitor.map_or(0.0, |m| model.monitors[m].value(&system.u_full));
-        let stored = state.energies.bulk + state.energies.interfaces;
-        let (ct, cs, soft) = crack_counts(model, committed);
-        let denom = external_work
-            .abs()
-            .max(stored + dissipated)
-            .max(f64::MIN_POSITIVE);
-        StepRecord {
-            step,
-            lambda: state.lambda,
-            load_n,
-            control_mode: mode.name(),
-            platen_disp_m,
-            monitor_m,
-            dissipated_j: dissipated,
-            external_work_j: external_work,
-            stored_j: stored,
-            iterations,
-            step_size,
-            cracked_interfaces: ct + cs,
-            softening_interfaces: soft,
-            cracked_tension: ct,
-            cracked_shear: cs,
-            energy_imbalance_rel: (external_work - stored - dissipated) / denom,
-        }
-    };
-
-    let rec0 = record(0, &state, &system, mode, 0, 0.0, 0.0, 0.0, &committed);
-    observer.step(&StepView {
-        model,
-        record: &rec0,
-        u_full: &system.u_full,
-        f_full: &system.f_full,
-        state: &state,
-        interface_dissipation: &interface_dissipation,
-        system: &system,
-        is_peak: false,
-    })?;
-    records.push(rec0);
-
-    let mut schedule = Schedule {
-        targets: ctl.targets.clone().unwrap_or_default(),
-        next: 0,
-    };
-    let mut step = 0;
-    let mut cutbacks = 0;
-    let status: String;
-    let mut completed = false;
-    let mut failures_in_mode = 0;
-    loop {
-        if step >= stop.max_steps {
-            status = format!("stopped: step limit of {} reached", stop.max_steps);
-            break;
-        }
-        // Build the constraint of this step.
-        let mut schedule_next = schedule.next;
-        let (constraint, size) = match mode {
-            Mode::Load => {
-                let mut d = sizes.load;
-                if let Some(t) = target {
-                    if (state.lambda + d - t) * d.signum() > 0.0 {
-                        d = t - state.lambda;
-                    }
-                }
-                (Constraint::Load { target: d }, d)
-            }
-            Mode::Displacement => match master_c.as_deref() {
-                Some(c) => {
-                    let now = records.last().map_or(0.0, |r| r.platen_disp_m * load_sign);
-                    let (d, next) = schedule.increment(now, eta_master, master_sign);
-                    schedule_next = next;
-                    (Constraint::Linear { c, target: d }, d.abs())
-                }
-                None => {
-                    status = "stopped: displacement control without a loaded platen".into();
-                    break;
-                }
-            },
-            Mode::Indirect => match monitor_c.as_deref() {
-                Some(c) => {
-                    let now = records.last().map_or(0.0, |r| r.monitor_m);
-                    let (d, next) = schedule.increment(now, sizes.eta, monitor_sign);
-                    schedule_next = next;
-                    (Constraint::Linear { c, target: d }, d.abs())
-                }
-                None => {
-                    status = "stopped: indirect control without a monitor".into();
-                    break;
-                }
-            },
-            Mode::Dissipation => (Constraint::Dissipation { target: sizes.tau }, sizes.tau),
-        };
-        // Predictor.
-        let start = state.clone();
-        let mut trial = state.clone();
-        if mode == Mode::Dissipation {
-            if let Some((da, dl, dd)) = &prev_increment {
-                if *dd > 0.0 {
-                    let s = (size / dd).clamp(0.0, 2.0);
-                    for (a, d) in trial.a.iter_mut().zip(da) {
-                        *a += s * d;
-                    }
-                    trial.lambda += s * dl;
-                }
-            }
-        }
-        let settings_now = newton(peak_force_norm.max(f_ref_norm * start.lambda.abs()));
-        match system.iterate(&committed, &start, &mut trial, &constraint, &settings_now) {
-            Ok(iterations) => {
-                schedule.next = schedule_next;
-                failures_in_mode = 0;
-                cutbacks = 0;
-                step += 1;
-                newton_iterations += iterations;
-                // Commit.
-                let step_dissipation = trial.energies.dissipation;
-                for (i, (c, p)) in committed.iter_mut().zip(&trial.points).enumerate() {
-                    *c = [p[0].response.state, p[1].response.state];
-                    interface_dissipation[i] += model.frames[i].weight(model.thickness)
-                        * (p[0].response.dissipation + p[1].response.dissipation);
-                }
-                dissipated += step_dissipation;
-                let dw: f64 = f_prev
-                    .iter()
-                    .zip(&system.f_full)
-                    .zip(u_prev.iter().zip(&system.u_full))
-                    .map(|((f0, f1), (u0, u1))| 0.5 * (f0 + f1) * (u1 - u0))
-                    .sum();
-                external_work += dw;
-                u_prev.copy_from_slice(&system.u_full);
-                f_prev.copy_from_slice(&system.f_full);
-                let da: Vec<f64> = trial.a.iter().zip(&start.a).map(|(a, b)| a - b).collect();
-                prev_increment = Some((da, trial.lambda - start.lambda, step_dissipation));
-                state = trial;
-                let force_norm = model
-                    .reference_load
-                    .iter()
-                    .map(|v| (v * state.lambda).powi(2))
-                    .sum::<f64>()
-                    .sqrt();
-                peak_force_norm = peak_force_norm.max(force_norm);
-
-                let rec = record(
-                    step,
-                    &state,
-                    &system,
-                    mode,
-                    iterations,
-                    size,
-                    external_work,
-                    dissipated,
-                    &committed,
-                );
-                let is_peak = rec.load_n > peak_load;
-                if is_peak {
-                    peak_load = rec.load_n;
-                    peak_step = step;
-                    counts_at_peak = (
-                        rec.cracked_tension,
-                        rec.cracked_shear,
-                        rec.softening_interfaces,
-                    );
-                }
-                if first_softening.is_none() && rec.softening_interfaces > 0 {
-                    let ids: Vec<usize> = (0..n_if)
-                        .filter(|&i| committed[i][0].kappa > 0.0 || committed[i][1].kappa > 0.0)
-                        .collect();
-                    first_softening = Some(FirstCrack {
-                        step,
-                        load_n: rec.load_n,
-                        position_m: centroid_of(model, &ids),
-                        interfaces: ids.len(),
-                    });
-                }
-                if first_full_crack.is_none() && rec.cracked_interfaces > 0 {
-                    let ids: Vec<usize> = (0..n_if)
-                        .filter(|&i| interface_mode(model, i, &committed[i]).abs() == 2.0)
-                        .collect();
-                    first_full_positions =
-                        ids.iter().map(|&i| interface_midpoint(model, i)).collect();
-                    first_full_crack = Some(FirstCrack {
-                        step,
-                        load_n: rec.load_n,
-                        position_m: centroid_of(model, &ids),
-                        interfaces: ids.len(),
-                    });
-                }
-                observer.step(&StepView {
-                    model,
-                    record: &rec,
-                    u_full: &system.u_full,
-                    f_full: &system.f_full,
-                    state: &state,
-                    interface_dissipation: &interface_dissipation,
-                    system: &system,
-                    is_peak,
-                })?;
-                let load_now = rec.load_n;
-                let monitor_now = rec.monitor_m;
-                let disp_now = rec.platen_disp_m;
-                let any_inelastic = rec.softening_interfaces > 0
-                    || state
-                        .points
-                        .iter()
-                        .flatten()
-                        .any(|p| p.response.regime != Regime::Elastic);
-                records.push(rec);
-
-                // Step-size adaptation.
-                let factor = 0.5f64
-                    .powf((iterations as f64 - ctl.optimal_iterations as f64) / 4.0)
-                    .clamp(0.25, 2.0);
-                match mode {
-                    Mode::Load => sizes.load *= factor,
-                    Mode::Displacement => eta_master *= factor,
-                    Mode::Indirect => sizes.eta *= factor,
-                    Mode::Dissipation => sizes.tau *= factor,
-                }
-
-                // Stop rules.
-                if !schedule.targets.is_empty() && schedule.next >= schedule.targets.len() {
-                    status = "completed".into();
-                    completed = true;
-                    observer.message("last control target reached");
-                    break;
-                }
-                if let Some(t) = target {
-                    if mode == Mode::Load && (state.lambda - t).abs() <= 1e-12 * t.abs().max(1.0) {
-                        status = "completed".into();
-                        completed = true;
-                        break;
-                    }
-                }
-                if !has_cohesive
-                    && target.is_none()
-                    && mode == Mode::Load
-                    && (state.lambda - elastic_target).abs() <= 1e-12
-                {
-                    status = "completed".into();
-                    completed = true;
-                    break;
-                }
-                if let Some(f) = stop.load_fraction {
-                    if peak_step < step && peak_load > 0.0 && load_now < f * peak_load {
-                        status = "completed".into();
-                        completed = true;
-                        observer
-                            .message(&format!("load fell below {:.0} % of the peak", 100.0 * f));
-                        break;
-                    }
-                }
-                if let Some(l) = stop.monitor_limit {
-                    if monitor_now.abs() >= l {
-                        status = "completed".into();
-                        completed = true;
-                        observer.message("monitor limit reached");
-                        break;
-                    }
-                }
-                if let Some(l) = stop.displacement_limit {
-                    if disp_now.abs() >= l {
-                        status = "completed".into();
-                        completed = true;
-                        observer.message("displacement limit reached");
-                        break;
-                    }
-                }
-
-                // Automatic switching.
-                if auto {
-                    let next = match mode {
-                        Mode::Load if any_inelastic && monitor_c.is_some() => Some(Mode::Indirect),
-                        Mode::Load if any_inelastic && master_c.is_some() => {
-                            Some(Mode::Displacement)
-                        }
-                        Mode::Indirect | Mode::Displacement => {
-                            if dissipation_scale == 0.0 && step_dissipation > 0.0 {
-                                dissipation_scale = external_work.abs();
-                            }
-                            let thr = dissipation_threshold.unwrap_or(1e-4 * dissipation_scale);
-                            if step_dissipation > thr && thr > 0.0 {
-                                sizes.tau = step_dissipation;
-                                Some(Mode::Dissipation)
-                            } else {
-                                None
-                            }
-                        }
-                        Mode::Dissipation => {
-                            let thr = dissipation_threshold.unwrap_or(1e-4 * dissipation_scale);
-                            if sizes.tau < thr {
-                                Some(fallback_mode(&monitor_c, &master_c))
-                            } else {
-                                None
-                            }
-                        }
-                        _ => None,
-                    };
-                    if let Some(next) = next {
-                        if next != mode {
-                            match next {
-                                Mode::Indirect => {
-                                    let d_eta =
-                                        (monitor_now - records[records.len() - 2].monitor_m).abs();
-                                    if d_eta > 0.0 && mode != Mode::Load {
-                                        sizes.eta = d_eta;
-                                    }
-                                }
-                                Mode::Displacement => {
-                                    let d =
-                                        (disp_now - records[records.len() - 2].platen_disp_m).abs();
-                                    if d > 0.0 && mode != Mode::Load {
-                                        eta_master = d;
-                                    }
-                                }
-                                _ => {}
-                            }
-                            observer.message(&format!(
-                                "step {step}: {} → {} control",
-                                mode.name(),
-                                next.name()
-                            ));
-                            mode_switches.push((step, mode.name(), next.name()));
-                            mode = next;
-                        }
-                    }
-                }
-            }
-            Err(failure) => {
-                cutbacks += 1;
-                cutbacks_total += 1;
-                failures_in_mode += 1;
-                observer.message(&format!(
-                    "step {}: {} control, increment {:.3e} failed ({failure}); cutting",
-                    step + 1,
-                    mode.name(),
-                    size
-                ));
-                // Auto mode: switch rather than keep cutting.
-                if auto && failures_in_mode >= 3 {
-                    let next = match mode {
-                        Mode::Load => Some(fallback_mode(&monitor_c, &master_c)),
-                        Mode::Dissipation => Some(fallback_mode(&monitor_c, &master_c)),
-                        Mode::Indirect | Mode::Displacement
-                            if prev_increment.as_ref().is_some_and(|p| p.2 > 0.0) =>
-                        {
-                            sizes.tau = prev_increment.as_ref().map_or(0.0, |p| p.2);
-                            Some(Mode::Dissipation)
-                        }
-                        _ => None,
-                    };
-                    if let Some(next) = next {
-                        if next != mode {
-                            observer.message(&format!(
-                                "step {}: {} → {} control after failures",
-                                step + 1,
-                                mode.name(),
-                                next.name()
-                            ));
-                            mode_switches.push((step, mode.name(), next.name()));
-                            mode = next;
-                            failures_in_mode = 0;
-                            cutbacks = cutbacks.min(ctl.max_cutbacks / 2);
-                            continue;
-                        }
-                    }
-                }
-                if cutbacks > ctl.max_cutbacks {
-                    status = format!(
-                        "stopped: step {} did not converge after {} cut-backs under {} control at λ = {:.6e} \
-                         (load {:.6e} N); last failure: {failure}",
-                        step + 1,
-                        ctl.max_cutbacks,
-                        mode.name(),
-                        state.lambda,
-                        records.last().map_or(0.0, |r| r.load_n)
-                    );
-                    break;
-                }
-                match mode {
-                    Mode::Load => sizes.load *= 0.5,
-                    Mode::Displacement => eta_master *= 0.5,
-                    Mode::Indirect => sizes.eta *= 0.5,
-                    Mode::Dissipation => sizes.tau *= 0.5,
-                }
-            }
+impl Sizes {
+    fn get(&self, mode: Mode) -> f64 {
+        match mode {
+            Mode::Load => self.load,
+            Mode::Indirect => self.monitor,
+            Mode::Displacement => self.platen,
+            Mode::Dissipation => self.dissipation,
         }
     }
-    Ok(PathOutcome {
-        records,
-        status,
-        completed,
-        peak_step,
-        newton_iterations,
-        first_softening,
-        first_full_crack,
-        first_full_crack_positions: first_full_positions,
-        counts_at_peak,
-        cutbacks: cutbacks_total,
-        mode_switches,
-        initial_platen_rate: platen_rate,
-        initial_monitor_rate: monitor_rate,
-    })
+
+    fn scale(&mut self, mode: Mode, factor: f64) {
+        match mode {
+            Mode::Load => self.load *= factor,
+            Mode::Indirect => self.monitor *= factor,
+            Mode::Displacement => self.platen *= factor,
+            Mode::Dissipation => self.dissipation *= factor,
+        }
+    }
 }
 
 /// Targets of the controlled quantity visited in order (cyclic loading).
@@ -785,7 +174,7 @@ impl Schedule {
         let mut next = self.next;
         while let Some(&t) = self.targets.get(next) {
             let gap = t - now;
-            if gap.abs() <= 1e-12 * t.abs().max(size) {
+            if gap.abs() <= 1e-12 * t.abs().max(now.abs()).max(f64::MIN_POSITIVE) {
                 next += 1;
                 continue;
             }
@@ -800,83 +189,750 @@ impl Schedule {
             (0.0, next)
         }
     }
+
+    fn done(&self) -> bool {
+        !self.targets.is_empty() && self.next >= self.targets.len()
+    }
 }
 
-fn fallback_mode(monitor: &Option<Vec<f64>>, master: &Option<Vec<f64>>) -> Mode {
-    if monitor.is_some() {
-        Mode::Indirect
-    } else if master.is_some() {
-        Mode::Displacement
-    } else {
-        Mode::Load
+/// The energy ledger of the committed path.
+struct Ledger {
+    external_work: f64,
+    dissipated: f64,
+    u: Vec<f64>,
+    f: Vec<f64>,
+}
+
+impl Ledger {
+    /// External work of the step from the committed state to the one in `system` (trapezoid rule).
+    fn work_increment(&self, system: &System) -> f64 {
+        self.f
+            .par_iter()
+            .zip(&system.f_full)
+            .zip(self.u.par_iter().zip(&system.u_full))
+            .map(|((f0, f1), (u0, u1))| 0.5 * (f0 + f1) * (u1 - u0))
+            .sum()
     }
+}
+
+/// What one step attempt prescribes.
+struct Plan {
+    mode: Mode,
+    /// Signed prescribed increment in the mode's unit.
+    target: f64,
+    /// Its magnitude (reported as `step_size`).
+    size: f64,
+    schedule_next: usize,
+}
+
+/// The path-following run: committed history, step sizes and the mode logic.
+struct Runner<'m, 'o> {
+    model: &'m Model,
+    ctl: &'m ControlSpec,
+    stop: &'m StopSpec,
+    system: System<'m>,
+    observer: &'o mut dyn Observer,
+    committed: Vec<[GbkState; 2]>,
+    state: State,
+    ledger: Ledger,
+    interface_dissipation: Vec<f64>,
+    records: Vec<StepRecord>,
+    mode: Mode,
+    auto: bool,
+    sizes: Sizes,
+    schedule: Schedule,
+    monitor: Option<usize>,
+    monitor_c: Option<Vec<f64>>,
+    master_c: Option<Vec<f64>>,
+    platen_master: Option<u32>,
+    load_platen: Option<usize>,
+    /// Signs of the monitor and platen increments under increasing load.
+    monitor_sign: f64,
+    master_sign: f64,
+    load_sign: f64,
+    f_ref_norm: f64,
+    lambda_yield: f64,
+    target_lambda: Option<f64>,
+    has_cohesive: bool,
+    dissipation_threshold: Option<f64>,
+    /// Steps before auto mode may enter dissipation control again after leaving it on a failure.
+    dissipation_holdoff: usize,
+    /// Increment (Δa, Δλ, ΔD) of the last converged step: the secant predictor of dissipation control.
+    last_increment: Option<(Vec<f64>, f64, f64)>,
+    peak_load: f64,
+    peak_step: usize,
+    peak_force_norm: f64,
+    newton_iterations: usize,
+    cutbacks: usize,
+    accuracy_rejections: usize,
+    loose_steps: usize,
+    first_softening: Option<FirstCrack>,
+    first_full_crack: Option<FirstCrack>,
+    first_full_positions: Vec<[f64; 2]>,
+    counts_at_peak: (usize, usize, usize),
+    mode_switches: Vec<(usize, &'static str, &'static str)>,
+    platen_rate: Option<f64>,
+    monitor_rate: Option<f64>,
+}
+
+/// Runs the path-following analysis of `model`.
+pub fn run_path(
+    model: &Model,
+    settings: &PathSettings,
+    observer: &mut dyn Observer,
+) -> Result<PathOutcome, PathError> {
+    let mut runner = Runner::new(model, settings, observer)?;
+    runner.initial()?;
+    let (status, completed) = runner.run()?;
+    Ok(runner.outcome(status, completed))
+}
+
+impl<'m, 'o> Runner<'m, 'o> {
+    fn new(model: &'m Model, settings: &'m PathSettings, observer: &'o mut dyn Observer) -> Result<Self, PathError> {
+        let ctl = &settings.control;
+        let f_ref_norm = norm(&model.reference_load);
+        if f_ref_norm == 0.0 {
+            return Err(PathError::Config(
+                "the reference load is zero: give a platen a `force` or add a load with scale = \"lambda\"".into(),
+            ));
+        }
+        let load_platen = model.load_platen;
+        let platen_master = load_platen.and_then(|p| model.platens[p].master);
+        let monitor = match &ctl.monitor {
+            Some(name) => {
+                Some(model.monitor(name).ok_or_else(|| PathError::Config(format!("no monitor `{name}`")))?)
+            }
+            None => None,
+        };
+        let monitor_c = monitor.map(|m| model.monitors[m].equation_vector(&model.dofs));
+        let master_c = platen_master.map(|m| {
+            let mut c = vec![0.0; model.dofs.n_eq];
+            c[m as usize] = 1.0;
+            c
+        });
+        let mode = match ctl.mode {
+            ControlMode::Auto | ControlMode::Load => Mode::Load,
+            ControlMode::Displacement => Mode::Displacement,
+            ControlMode::Indirect => Mode::Indirect,
+            ControlMode::Dissipation => {
+                return Err(PathError::Config(
+                    "dissipation control cannot start from an elastic state (its constraint is singular there); \
+                     use mode = \"auto\", which switches to it once the structure dissipates"
+                        .into(),
+                ))
+            }
+        };
+        if mode == Mode::Displacement && master_c.is_none() {
+            return Err(PathError::Config(
+                "displacement control needs a loaded, non-fixed platen (control.platen)".into(),
+            ));
+        }
+        if mode == Mode::Indirect && monitor_c.is_none() {
+            return Err(PathError::Config("indirect control needs control.monitor".into()));
+        }
+        let system = System::new(model)?;
+        Ok(Runner {
+            model,
+            ctl,
+            stop: &settings.stop,
+            system,
+            observer,
+            committed: vec![[GbkState::default(); 2]; model.mesh.interfaces.len()],
+            state: State::zero(model),
+            ledger: Ledger { external_work: 0.0, dissipated: 0.0, u: Vec::new(), f: Vec::new() },
+            interface_dissipation: vec![0.0; model.mesh.interfaces.len()],
+            records: Vec::new(),
+            mode,
+            auto: ctl.mode == ControlMode::Auto,
+            sizes: Sizes { load: 0.0, monitor: 0.0, platen: 0.0, dissipation: 0.0 },
+            schedule: Schedule { targets: ctl.targets.clone().unwrap_or_default(), next: 0 },
+            monitor,
+            monitor_c,
+            master_c,
+            platen_master,
+            load_platen,
+            monitor_sign: 1.0,
+            master_sign: 1.0,
+            load_sign: load_platen.map_or(1.0, |p| model.platens[p].force.signum()),
+            f_ref_norm,
+            lambda_yield: f64::INFINITY,
+            target_lambda: ctl.target_load_factor,
+            has_cohesive: model.laws.iter().any(|l| matches!(l, InterfaceLaw::Gbk(_))),
+            dissipation_threshold: ctl.dissipation_threshold,
+            dissipation_holdoff: 0,
+            last_increment: None,
+            peak_load: 0.0,
+            peak_step: 0,
+            peak_force_norm: 0.0,
+            newton_iterations: 0,
+            cutbacks: 0,
+            accuracy_rejections: 0,
+            loose_steps: 0,
+            first_softening: None,
+            first_full_crack: None,
+            first_full_positions: Vec::new(),
+            counts_at_peak: (0, 0, 0),
+            mode_switches: Vec::new(),
+            platen_rate: None,
+            monitor_rate: None,
+        })
+    }
+
+    fn newton_settings(&self) -> NewtonSettings {
+        let force = self.peak_force_norm.max(self.f_ref_norm * self.state.lambda.abs());
+        NewtonSettings {
+            tolerance: self.ctl.tolerance,
+            force_floor: self.ctl.force_floor * force,
+            max_iterations: self.ctl.max_iterations,
+            loose_tolerance: self.ctl.loose_tolerance.max(self.ctl.tolerance),
+        }
+    }
+
+    /// Initial equilibrium (constant loads, prescribed values), the elastic predictor and the first sizes.
+    fn initial(&mut self) -> Result<(), PathError> {
+        let model = self.model;
+        let nonzero_fixed = model.dofs.slots.iter().any(|s| matches!(s, DofSlot::Fixed(v) if *v != 0.0));
+        let constant = model.constant_load.iter().any(|v| *v != 0.0);
+        if nonzero_fixed || constant {
+            let start = self.state.clone();
+            let settings = NewtonSettings { force_floor: 1e-9 * self.f_ref_norm, ..self.newton_settings() };
+            let mut trial = self.state.clone();
+            self.system
+                .iterate(&self.committed, &start, &mut trial, &Constraint::Load { target: 0.0 }, &settings)?;
+            self.state = trial;
+            for (c, p) in self.committed.iter_mut().zip(&self.state.points) {
+                *c = [p[0].response.state, p[1].response.state];
+            }
+            // work of the initial loading, applied proportionally from zero (exact when it is elastic)
+            self.ledger.external_work =
+                0.5 * self.system.f_full.iter().zip(&self.system.u_full).map(|(f, u)| f * u).sum::<f64>();
+            self.ledger.dissipated = self.state.energies.dissipation;
+        }
+        // Tangent response to the reference load (an extra factorisation, once).
+        let mut probe = self.state.clone();
+        let d_f = self.system.reference_response(&self.committed, &mut probe)?;
+        self.system.evaluate(&self.committed, &mut self.state, false)?;
+        self.ledger.u = self.system.u_full.clone();
+        self.ledger.f = self.system.f_full.clone();
+        self.lambda_yield = first_yield(model, &self.committed, &self.system.u_full, &d_f);
+        self.monitor_rate = self.monitor_c.as_ref().map(|c| dot(c, &d_f));
+        self.platen_rate = self.platen_master.map(|m| d_f[m as usize]);
+        self.monitor_sign = self.monitor_rate.map_or(1.0, |r| if r < 0.0 { -1.0 } else { 1.0 });
+        self.master_sign = self.platen_rate.map_or(1.0, |r| if r < 0.0 { -1.0 } else { 1.0 });
+
+        let ctl = self.ctl;
+        let elastic_target = self.target_lambda.unwrap_or(1.0);
+        let lambda_scale = if self.lambda_yield.is_finite() { self.lambda_yield } else { elastic_target };
+        self.sizes.load = match (ctl.initial_increment, ctl.load_steps) {
+            (Some(v), _) if matches!(ctl.mode, ControlMode::Load | ControlMode::Auto) => v,
+            (_, Some(n)) => elastic_target / n as f64,
+            _ if self.has_cohesive && self.lambda_yield.is_finite() => 0.9 * self.lambda_yield,
+            _ => elastic_target,
+        };
+        self.sizes.monitor = 0.02 * lambda_scale * self.monitor_rate.unwrap_or(0.0).abs();
+        self.sizes.platen = 0.02 * lambda_scale * self.platen_rate.unwrap_or(0.0).abs();
+        if let Some(v) = ctl.initial_increment {
+            match ctl.mode {
+                ControlMode::Indirect => self.sizes.monitor = v.abs(),
+                ControlMode::Displacement => self.sizes.platen = v.abs(),
+                _ => {}
+            }
+        }
+        if self.sizes.get(self.mode) == 0.0 || !self.sizes.get(self.mode).is_finite() {
+            return Err(PathError::Config(format!(
+                "cannot choose a first {} increment (the controlled quantity does not respond to the load); \
+                 set control.initial_increment",
+                self.mode.name()
+            )));
+        }
+        let rec = self.record(0, 0, 0.0);
+        self.emit(rec, false)?;
+        Ok(())
+    }
+
+    /// The prescribed increment of the next attempt.
+    fn plan(&self) -> Plan {
+        let mode = self.mode;
+        let mut size = self.sizes.get(mode);
+        let mut schedule_next = self.schedule.next;
+        let target = match mode {
+            Mode::Load => {
+                if let Some(t) = self.target_lambda {
+                    if (self.state.lambda + size - t) * size.signum() > 0.0 {
+                        size = t - self.state.lambda;
+                    }
+                }
+                size
+            }
+            Mode::Displacement => {
+                let now = self.records.last().map_or(0.0, |r| r.platen_disp_m * self.load_sign);
+                let (d, next) = self.schedule.increment(now, size, self.master_sign);
+                schedule_next = next;
+                d
+            }
+            Mode::Indirect => {
+                let now = self.records.last().map_or(0.0, |r| r.monitor_m);
+                let (d, next) = self.schedule.increment(now, size, self.monitor_sign);
+                schedule_next = next;
+                d
+            }
+            Mode::Dissipation => size,
+        };
+        Plan { mode, target, size: target.abs(), schedule_next }
+    }
+
+    /// The main loop; returns the status line and whether the run completed.
+    fn run(&mut self) -> Result<(String, bool), PathError> {
+        let mut step_cuts = 0;
+        let mut failures_in_mode = 0;
+        let mut accuracy_retries = 0;
+        let mut attempts = 0;
+        loop {
+            let step = self.records.len();
+            attempts += 1;
+            if attempts > 4 * (self.ctl.max_cutbacks + 1) + 12 {
+                let last_load = self.records.last().map_or(0.0, |r| r.load_n);
+                return Ok((
+                    format!(
+                        "stopped: step {step} could not be completed by any control mode after {} attempts \
+                         (λ = {:.6e}, load {:.6e} N)",
+                        attempts - 1,
+                        self.state.lambda,
+                        last_load
+                    ),
+                    false,
+                ));
+            }
+            if step > self.stop.max_steps {
+                return Ok((format!("stopped: step limit of {} reached", self.stop.max_steps), false));
+            }
+            let plan = self.plan();
+            let start = self.state.clone();
+            let mut trial = self.predictor(&plan);
+            let constraint = match plan.mode {
+                Mode::Load => Constraint::Load { target: plan.target },
+                Mode::Displacement => Constraint::Linear { c: self.master_c.as_deref().unwrap_or(&[]), target: plan.target },
+                Mode::Indirect => Constraint::Linear { c: self.monitor_c.as_deref().unwrap_or(&[]), target: plan.target },
+                Mode::Dissipation => Constraint::Dissipation { target: plan.target },
+            };
+            let settings = self.newton_settings();
+            let result = self.system.iterate(&self.committed, &start, &mut trial, &constraint, &settings);
+            match result {
+                Ok(Converged { iterations, loose }) => {
+                    // Energy accuracy of the step.
+                    let dw = self.ledger.work_increment(&self.system);
+                    let ds = stored(&trial) - stored(&self.state);
+                    let dd = trial.energies.dissipation;
+                    let error = dw - ds - dd;
+                    let allowed = self.ctl.energy_tolerance * dd.max(self.ledger.dissipated / 50.0)
+                        + 1e-7 * (self.ledger.external_work.abs() + dw.abs());
+                    let inelastic = dd > 0.0
+                        || trial.points.iter().flatten().any(|p| p.response.regime != Regime::Elastic);
+                    // (elastic steps too: the trapezoid rule is inexact across a contact kink)
+                    if error.abs() > allowed && accuracy_retries < 12 {
+                        accuracy_retries += 1;
+                        self.accuracy_rejections += 1;
+                        let factor = (0.9 * (allowed / error.abs()).sqrt()).clamp(0.1, 0.7);
+                        self.observer.message(&format!(
+                            "step {step}: {} control, increment {:.3e} converged but its energy imbalance \
+                             {error:.3e} J exceeds {allowed:.3e} J; retrying × {factor:.2}",
+                            plan.mode.name(),
+                            plan.size
+                        ));
+                        self.sizes.scale(plan.mode, factor);
+                        continue;
+                    }
+                    accuracy_retries = 0;
+                    attempts = 0;
+                    step_cuts = 0;
+                    failures_in_mode = 0;
+                    self.schedule.next = plan.schedule_next;
+                    self.commit(trial, &start, dw);
+                    self.newton_iterations += iterations;
+                    if loose {
+                        self.loose_steps += 1;
+                    }
+                    let rec = self.record(step, iterations, plan.size);
+                    let is_peak = rec.load_n > self.peak_load;
+                    let step_dissipation = dd;
+                    self.emit(rec, is_peak)?;
+                    // Next size: iteration rule, and no faster growth than the accuracy allows.
+                    let mut factor =
+                        0.5f64.powf((iterations as f64 - self.ctl.optimal_iterations as f64) / 4.0).clamp(0.25, 2.0);
+                    if error.abs() > 0.0 && allowed > 0.0 {
+                        factor = factor.min((0.8 * (allowed / error.abs()).sqrt()).max(0.5));
+                    }
+                    if plan.mode == Mode::Load && self.auto && self.lambda_yield.is_finite() {
+                        // approach the first yield in small load steps
+                        self.sizes.load = (self.sizes.load * factor).min(0.05 * self.lambda_yield);
+                    } else {
+                        self.sizes.scale(plan.mode, factor);
+                    }
+                    if let Some(reason) = self.stop_reason() {
+                        self.observer.message(&reason);
+                        return Ok(("completed".into(), true));
+                    }
+                    if self.auto {
+                        self.switch_after_success(step_dissipation, inelastic);
+                    }
+                    self.dissipation_holdoff = self.dissipation_holdoff.saturating_sub(1);
+                }
+                Err(failure) => {
+                    self.cutbacks += 1;
+                    step_cuts += 1;
+                    failures_in_mode += 1;
+                    accuracy_retries = 0;
+                    self.observer.message(&format!(
+                        "step {step}: {} control, increment {:.3e} failed ({failure}); cutting",
+                        plan.mode.name(),
+                        plan.size
+                    ));
+                    if self.auto {
+                        if let Some(next) = self.switch_after_failure(&failure, failures_in_mode) {
+                            self.switch_to(next, step, "after failures");
+                            failures_in_mode = 0;
+                            step_cuts = step_cuts.min(self.ctl.max_cutbacks / 2);
+                            continue;
+                        }
+                    }
+                    if step_cuts > self.ctl.max_cutbacks {
+                        let last_load = self.records.last().map_or(0.0, |r| r.load_n);
+                        let hint = if plan.mode == Mode::Load {
+                            "; load control cannot pass a limit point: use mode = \"auto\" or \"indirect\""
+                        } else if plan.mode == Mode::Displacement {
+                            "; displacement control cannot pass a snap-back: use mode = \"auto\" or \"indirect\""
+                        } else {
+                            ""
+                        };
+                        return Ok((
+                            format!(
+                                "stopped: step {step} did not converge after {} cut-backs under {} control at \
+                                 λ = {:.6e} (load {:.6e} N); last failure: {failure}{hint}",
+                                self.ctl.max_cutbacks,
+                                plan.mode.name(),
+                                self.state.lambda,
+                                last_load
+                            ),
+                            false,
+                        ));
+                    }
+                    self.sizes.scale(plan.mode, 0.5);
+                }
+            }
+        }
+    }
+
+    /// The starting guess of an attempt. Once the structure softens, the secant extrapolation of the last
+    /// increment scaled to the prescribed one: it starts the iterations with the softening points already on
+    /// their branch (a tangent predictor from the committed state sees them elastic and overshoots).
+    fn predictor(&self, plan: &Plan) -> State {
+        let mut trial = self.state.clone();
+        let Some((da, dl, dd)) = &self.last_increment else { return trial };
+        let previous = match plan.mode {
+            Mode::Load => return trial,
+            Mode::Dissipation => *dd,
+            Mode::Indirect => self.monitor_c.as_deref().map_or(0.0, |c| dot(c, da)),
+            Mode::Displacement => self.platen_master.map_or(0.0, |m| da[m as usize]),
+        };
+        if *dd <= 0.0 || previous == 0.0 {
+            return trial;
+        }
+        let s = (plan.target / previous).clamp(0.0, 2.0);
+        for (a, d) in trial.a.iter_mut().zip(da) {
+            *a += s * d;
+        }
+        trial.lambda += s * dl;
+        trial
+    }
+
+    /// Makes `trial` the committed state.
+    fn commit(&mut self, trial: State, start: &State, dw: f64) {
+        let model = self.model;
+        for (i, (c, p)) in self.committed.iter_mut().zip(&trial.points).enumerate() {
+            *c = [p[0].response.state, p[1].response.state];
+            self.interface_dissipation[i] +=
+                model.frames[i].weight(model.thickness) * (p[0].response.dissipation + p[1].response.dissipation);
+        }
+        self.ledger.dissipated += trial.energies.dissipation;
+        self.ledger.external_work += dw;
+        self.ledger.u.copy_from_slice(&self.system.u_full);
+        self.ledger.f.copy_from_slice(&self.system.f_full);
+        let da: Vec<f64> = trial.a.iter().zip(&start.a).map(|(a, b)| a - b).collect();
+        self.last_increment = Some((da, trial.lambda - start.lambda, trial.energies.dissipation));
+        self.state = trial;
+        let force_norm = self.f_ref_norm * self.state.lambda.abs();
+        self.peak_force_norm = self.peak_force_norm.max(force_norm);
+    }
+
+    /// The record of the committed state.
+    fn record(&self, step: usize, iterations: usize, step_size: f64) -> StepRecord {
+        let model = self.model;
+        let state = &self.state;
+        let load_n = match self.load_platen {
+            Some(p) => state.lambda * model.platens[p].force.abs(),
+            None => state.lambda * self.f_ref_norm,
+        };
+        let platen_disp_m = self.platen_master.map_or(0.0, |m| self.load_sign * state.a[m as usize]);
+        let monitor_m = self.monitor.map_or(0.0, |m| model.monitors[m].value(&self.system.u_full));
+        let stored = stored(state);
+        let (ct, cs, soft) = crack_counts(model, &self.committed);
+        let w = self.ledger.external_work;
+        let d = self.ledger.dissipated;
+        let denom = w.abs().max(stored + d).max(f64::MIN_POSITIVE);
+        StepRecord {
+            step,
+            lambda: state.lambda,
+            load_n,
+            control_mode: self.mode.name(),
+            platen_disp_m,
+            monitor_m,
+            dissipated_j: d,
+            external_work_j: w,
+            stored_j: stored,
+            iterations,
+            step_size,
+            cracked_interfaces: ct + cs,
+            softening_interfaces: soft,
+            cracked_tension: ct,
+            cracked_shear: cs,
+            energy_imbalance_rel: (w - stored - d) / denom,
+        }
+    }
+
+    /// Hands a converged step to the observer and keeps the running peak and first cracks.
+    fn emit(&mut self, rec: StepRecord, is_peak: bool) -> Result<(), PathError> {
+        let model = self.model;
+        let step = rec.step;
+        if is_peak {
+            self.peak_load = rec.load_n;
+            self.peak_step = step;
+            self.counts_at_peak = (rec.cracked_tension, rec.cracked_shear, rec.softening_interfaces);
+        }
+        let n_if = self.committed.len();
+        if self.first_softening.is_none() && rec.softening_interfaces > 0 {
+            let ids: Vec<usize> =
+                (0..n_if).filter(|&i| self.committed[i][0].kappa > 0.0 || self.committed[i][1].kappa > 0.0).collect();
+            self.first_softening = Some(FirstCrack {
+                step,
+                load_n: rec.load_n,
+                position_m: centroid_of(model, &ids),
+                interfaces: ids.len(),
+            });
+        }
+        if self.first_full_crack.is_none() && rec.cracked_interfaces > 0 {
+            let ids: Vec<usize> =
+                (0..n_if).filter(|&i| interface_mode(model, i, &self.committed[i]).abs() == 2.0).collect();
+            self.first_full_positions = ids.iter().map(|&i| interface_midpoint(model, i)).collect();
+            self.first_full_crack = Some(FirstCrack {
+                step,
+                load_n: rec.load_n,
+                position_m: centroid_of(model, &ids),
+                interfaces: ids.len(),
+            });
+        }
+        self.observer.step(&StepView {
+            model,
+            record: &rec,
+            u_full: &self.system.u_full,
+            f_full: &self.system.f_full,
+            state: &self.state,
+            interface_dissipation: &self.interface_dissipation,
+            system: &self.system,
+            is_peak,
+        })?;
+        self.records.push(rec);
+        Ok(())
+    }
+
+    /// Why the run is complete after the last step, if it is.
+    fn stop_reason(&self) -> Option<String> {
+        let rec = self.records.last()?;
+        if self.schedule.done() {
+            return Some("last control target reached".into());
+        }
+        if self.mode == Mode::Load {
+            let t = self.target_lambda.or(if self.has_cohesive { None } else { Some(1.0) });
+            if let Some(t) = t {
+                if (self.state.lambda - t).abs() <= 1e-12 * t.abs().max(1.0) {
+                    return Some(format!("target load factor {t} reached"));
+                }
+            }
+        }
+        if let Some(f) = self.stop.load_fraction {
+            if self.peak_step < rec.step && self.peak_load > 0.0 && rec.load_n < f * self.peak_load {
+                return Some(format!("load fell below {:.0} % of the peak", 100.0 * f));
+            }
+        }
+        if let Some(l) = self.stop.monitor_limit {
+            if rec.monitor_m.abs() >= l {
+                return Some(format!("monitor reached {l:e} m"));
+            }
+        }
+        if let Some(l) = self.stop.displacement_limit {
+            if rec.platen_disp_m.abs() >= l {
+                return Some(format!("platen displacement reached {l:e} m"));
+            }
+        }
+        None
+    }
+
+    fn fallback(&self) -> Mode {
+        if self.monitor_c.is_some() {
+            Mode::Indirect
+        } else if self.master_c.is_some() {
+            Mode::Displacement
+        } else {
+            Mode::Load
+        }
+    }
+
+    fn dissipation_threshold(&self) -> f64 {
+        self.dissipation_threshold.unwrap_or(1e-4 * self.ledger.external_work.abs())
+    }
+
+    /// Auto mode after a converged step.
+    fn switch_after_success(&mut self, step_dissipation: f64, inelastic: bool) {
+        let step = self.records.len() - 1;
+        let next = match self.mode {
+            Mode::Load if inelastic => Some(self.fallback()).filter(|m| *m != Mode::Load),
+            Mode::Indirect | Mode::Displacement
+                if self.dissipation_holdoff == 0 && step_dissipation > self.dissipation_threshold() =>
+            {
+                self.sizes.dissipation = step_dissipation;
+                Some(Mode::Dissipation)
+            }
+            Mode::Dissipation if self.sizes.dissipation < self.dissipation_threshold() => Some(self.fallback()),
+            _ => None,
+        };
+        if let Some(next) = next {
+            self.switch_to(next, step, "");
+        }
+    }
+
+    /// Auto mode after a failed attempt: the mode to switch to, if any.
+    fn switch_after_failure(&mut self, failure: &NewtonFailure, failures: usize) -> Option<Mode> {
+        let singular = matches!(failure, NewtonFailure::SingularConstraint(_));
+        let next = match self.mode {
+            Mode::Load if failures >= 2 => Some(self.fallback()),
+            Mode::Dissipation if singular || failures >= 2 => {
+                self.dissipation_holdoff = 10;
+                Some(self.fallback())
+            }
+            Mode::Indirect | Mode::Displacement
+                if failures >= 3 && self.last_increment.as_ref().is_some_and(|l| l.2 > 0.0) =>
+            {
+                self.sizes.dissipation = self.last_increment.as_ref().map_or(0.0, |l| l.2);
+                Some(Mode::Dissipation)
+            }
+            _ => None,
+        };
+        next.filter(|m| *m != self.mode)
+    }
+
+    /// Changes the control mode; displacement-type sizes restart from the last step's increment.
+    fn switch_to(&mut self, next: Mode, step: usize, why: &str) {
+        let n = self.records.len();
+        if n >= 2 {
+            let (a, b) = (&self.records[n - 1], &self.records[n - 2]);
+            match next {
+                Mode::Indirect if self.mode != Mode::Load => {
+                    let d = (a.monitor_m - b.monitor_m).abs();
+                    if d > 0.0 {
+                        self.sizes.monitor = d;
+                    }
+                }
+                Mode::Displacement if self.mode != Mode::Load => {
+                    let d = (a.platen_disp_m - b.platen_disp_m).abs();
+                    if d > 0.0 {
+                        self.sizes.platen = d;
+                    }
+                }
+                _ => {}
+            }
+        }
+        let sep = if why.is_empty() { "" } else { " " };
+        self.observer.message(&format!("step {step}: {} → {} control{sep}{why}", self.mode.name(), next.name()));
+        self.mode_switches.push((step, self.mode.name(), next.name()));
+        self.mode = next;
+    }
+
+    fn outcome(self, status: String, completed: bool) -> PathOutcome {
+        PathOutcome {
+            records: self.records,
+            status,
+            completed,
+            peak_step: self.peak_step,
+            newton_iterations: self.newton_iterations,
+            first_softening: self.first_softening,
+            first_full_crack: self.first_full_crack,
+            first_full_crack_positions: self.first_full_positions,
+            counts_at_peak: self.counts_at_peak,
+            cutbacks: self.cutbacks,
+            accuracy_rejections: self.accuracy_rejections,
+            loose_steps: self.loose_steps,
+            mode_switches: self.mode_switches,
+            initial_platen_rate: self.platen_rate,
+            initial_monitor_rate: self.monitor_rate,
+        }
+    }
+}
+
+fn stored(state: &State) -> f64 {
+    state.energies.bulk + state.energies.interfaces
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// The smallest load factor at which an interface point of the elastic response `λ d_f` reaches its
-/// strength (∞ without cohesive laws). Bisection on the law's own elastic/inelastic decision.
-fn first_yield(
-    model: &Model,
-    committed: &[[GbkState; 2]],
-    system: &System,
-    d_f: &[f64],
-    base: &State,
-) -> f64 {
-    use rayon::prelude::*;
+fn norm(a: &[f64]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// The smallest load factor at which an interface point reaches its strength along the elastic response
+/// `u0 + λ u_f` (∞ without cohesive laws): bisection on the yield function of the elastic trial.
+fn first_yield(model: &Model, committed: &[[GbkState; 2]], u0: &[f64], d_f: &[f64]) -> f64 {
     let mut u_f = vec![0.0; 2 * model.nodes()];
     model.dofs.expand(d_f, &mut u_f);
-    // remove the fixed values: the response to f̂ is homogeneous
     for (u, s) in u_f.iter_mut().zip(&model.dofs.slots) {
-        if matches!(s, crate::model::DofSlot::Fixed(_)) {
-            *u = 0.0;
+        if matches!(s, DofSlot::Fixed(_)) {
+            *u = 0.0; // the response to f̂ is homogeneous
         }
     }
-    let u0 = &system.u_full;
-    let _ = base;
     (0..model.mesh.interfaces.len())
         .into_par_iter()
         .map(|i| {
-            if !matches!(model.laws[i], InterfaceLaw::Gbk(_)) {
-                return f64::INFINITY;
-            }
+            let InterfaceLaw::Gbk(p) = &model.laws[i] else { return f64::INFINITY };
             let f = &model.mesh.interfaces[i];
             let r = model.frames[i].rotation();
+            let jump = |u: &[f64], k: usize| {
+                let (a, b) = (f.nodes[k], f.nodes[2 + k]);
+                r * Vector2::new(u[2 * b] - u[2 * a], u[2 * b + 1] - u[2 * a + 1])
+            };
             let mut best = f64::INFINITY;
             for k in 0..2 {
-                let (a, b) = (f.nodes[k], f.nodes[2 + k]);
-                let j0 = r * nalgebra::Vector2::new(
-                    u0[2 * b] - u0[2 * a],
-                    u0[2 * b + 1] - u0[2 * a + 1],
-                );
-                let jf = r * nalgebra::Vector2::new(
-                    u_f[2 * b] - u_f[2 * a],
-                    u_f[2 * b + 1] - u_f[2 * a + 1],
-                );
-                if jf.norm() == 0.0 {
+                let q = &committed[i][k];
+                let (j0, jf) = (jump(u0, k), jump(&u_f, k));
+                let yields = |lam: f64| gbk_yield(p, gbk_elastic(p, q, j0 + jf * lam).0, q.kappa) > 0.0;
+                let tf = gbk_elastic(p, q, jf).0.norm();
+                if tf == 0.0 || yields(0.0) {
                     continue;
                 }
-                let inelastic = |lam: f64| {
-                    model.laws[i]
-                        .update(&committed[i][k], j0 + jf * lam)
-                        .map_or(true, |r| r.regime != Regime::Elastic)
-                };
-                // bracket
-                let mut hi = 1.0;
+                // bracket from the scale of the strength, then bisect
+                let mut hi = (p.sigma_t0().min(p.c0()) / tf).max(f64::MIN_POSITIVE);
+                let mut lo = 0.0;
                 let mut n = 0;
-                while !inelastic(hi) && n < 200 {
+                while !yields(hi) && n < 80 {
+                    lo = hi;
                     hi *= 2.0;
                     n += 1;
                 }
-                if n == 200 {
+                if n == 80 {
                     continue;
                 }
-                let mut lo = 0.0;
-                for _ in 0..60 {
+                for _ in 0..50 {
                     let mid = 0.5 * (lo + hi);
-                    if inelastic(mid) {
+                    if yields(mid) {
                         hi = mid;
                     } else {
                         lo = mid;

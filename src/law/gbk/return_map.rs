@@ -144,10 +144,10 @@ pub(crate) fn return_map(p: &GbkParams, inp: &ReturnInput) -> Result<Returned, S
         // closing in this step: slides at σ = σ_tr without riding up
         return smooth(p, inp, s, Flow::Slip);
     }
-    if let Some(r) = open_corner(p, inp, s) {
-        return Ok(r);
-    }
-    let sol = smooth(p, inp, s, Flow::Associated)?;
+    let sol = match smooth(p, inp, s, Flow::OpenRamp) {
+        Ok(sol) => sol,
+        Err(e) => return open_corner(p, inp, s).ok_or(e),
+    };
     if sol.t.x >= -residual_tolerance(p, inp) {
         let mut sol = sol;
         sol.tensile = true;

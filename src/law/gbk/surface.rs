@@ -4,6 +4,12 @@
 
 use super::params::GbkParams;
 
+/// Width of the dilatancy ramp of an open crack's flow, as a fraction of σt0 (see `Flow::OpenRamp`).
+pub const OPEN_RAMP: f64 = 0.05;
+
+/// Fraction of the tensile softening curve, at its end, rounded to a quadratic (see `GbkParams::tension`).
+pub const TENSION_END_ROUNDING: f64 = 1e-3;
+
 /// Strengths at one κ with their right-sided κ-derivatives (per m).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Strength {
@@ -42,8 +48,12 @@ impl Strength {
 pub(crate) enum Flow {
     /// model.md: γ = 1 for σ ≥ 0, the dilatant γ(σ, κ) for σ < 0.
     Dilatant,
-    /// γ ≡ 1 (tensile side of an open crack).
+    /// γ ≡ 1 (associated).
     Associated,
+    /// Tensile side of an open crack: `γ = min(1, σ/σ_ramp)` for σ ≥ 0 (0 below), with
+    /// `σ_ramp = OPEN_RAMP · σt0`: the dilatancy of the associated flow fades as σ → 0, so shearing an open
+    /// crack can lower σ to 0 but never into compression — a smooth flow, no corner at σ = 0.
+    OpenRamp,
     /// γ ≡ 0: pure slip, no dilatancy (compressive side of a crack whose faces were apart).
     Slip,
 }
@@ -57,9 +67,60 @@ pub(crate) struct Gamma {
 }
 
 impl GbkParams {
-    /// σt(κ) (Pa).
+    /// σt(κ) (Pa), with the end of the curve rounded (see [`TENSION_END_ROUNDING`]).
     pub fn tensile_strength(&self, kappa: f64) -> f64 {
-        self.softening.value(self.sigma_t0, self.gf_i, kappa)
+        self.tension(kappa).0
+    }
+
+    /// σt(κ) and its right-sided slope. The last [`TENSION_END_ROUNDING`] fraction of a softening curve
+    /// with a finite end is replaced by the quadratic that leaves it with the same value and slope and
+    /// reaches 0 with zero slope (it ends that fraction later): the shear strength of an open crack at σ = 0,
+    /// `τ0 ∝ √σt_e`, then decays with a finite slope instead of an infinite one, which would give the σ = 0
+    /// corner return a local snap-back (a traction jump of order kPa that stalls Newton's method on a
+    /// mesh). The fracture energy changes by `|σt′| δ²/6` (< 1e-6 GfI).
+    /// κ (m) where the (rounded) tensile strength reaches 0; ∞ for exponential softening.
+    pub fn tension_end(&self) -> f64 {
+        self.softening.end(self.sigma_t0, self.gf_i) * (1.0 + TENSION_END_ROUNDING)
+    }
+
+    /// κ (m) where the tensile curve's slope changes (its own kinks and the rounded end), increasing.
+    pub fn tension_kinks(&self) -> Vec<f64> {
+        let end = self.softening.end(self.sigma_t0, self.gf_i);
+        let mut k: Vec<f64> =
+            self.softening.kinks(self.sigma_t0, self.gf_i).into_iter().filter(|k| k.is_finite() && *k < end).collect();
+        if end.is_finite() {
+            k.push(end * (1.0 - TENSION_END_ROUNDING));
+            k.push(self.tension_end());
+        }
+        k
+    }
+
+    /// Energy (J/m²) the end rounding adds to the area GfI under σt(κ): `|σt′| δ²/6`.
+    pub fn tension_rounding_energy(&self) -> f64 {
+        let end = self.softening.end(self.sigma_t0, self.gf_i);
+        if !end.is_finite() {
+            return 0.0;
+        }
+        let delta = TENSION_END_ROUNDING * end;
+        -self.softening.slope(self.sigma_t0, self.gf_i, end - delta) * delta * delta / 6.0
+    }
+
+    pub(crate) fn tension(&self, kappa: f64) -> (f64, f64) {
+        let s = self.softening;
+        let (f0, g) = (self.sigma_t0, self.gf_i);
+        let end = s.end(f0, g);
+        let delta = TENSION_END_ROUNDING * end;
+        let k1 = end - delta;
+        if !end.is_finite() || kappa < k1 {
+            return (s.value(f0, g, kappa), s.slope(f0, g, kappa));
+        }
+        let x = kappa - k1;
+        if x >= 2.0 * delta {
+            return (0.0, 0.0);
+        }
+        let (v1, s1) = (s.value(f0, g, k1), s.slope(f0, g, k1));
+        let a = -s1 / (4.0 * delta);
+        ((v1 + s1 * x + a * x * x).max(0.0), s1 + 2.0 * a * x)
     }
 
     /// c(κ) (Pa).
@@ -86,8 +147,7 @@ impl GbkParams {
         let s = self.softening;
         let c = s.value(self.c0, self.gf_ii, kappa);
         let dc = s.slope(self.c0, self.gf_ii, kappa);
-        let st = s.value(self.sigma_t0, self.gf_i, kappa);
-        let dst = s.slope(self.sigma_t0, self.gf_i, kappa);
+        let (st, dst) = self.tension(kappa);
         if c <= self.mu * st {
             Strength {
                 c,
@@ -120,6 +180,16 @@ impl GbkParams {
         };
         match flow {
             Flow::Associated => return constant(1.0),
+            Flow::OpenRamp => {
+                let ramp = OPEN_RAMP * self.sigma_t0;
+                return if sigma <= 0.0 {
+                    constant(0.0)
+                } else if sigma >= ramp {
+                    constant(1.0)
+                } else {
+                    Gamma { g: sigma / ramp, ds: 1.0 / ramp, dk: 0.0 }
+                };
+            }
             Flow::Slip => return constant(0.0),
             Flow::Dilatant if sigma >= 0.0 => return constant(1.0),
             Flow::Dilatant => {}
