@@ -417,13 +417,15 @@ pub fn build_model(case: &Case, mesh: LacedMesh) -> Result<Model, CaseError> {
                             None | Some(DofSlot::Fixed(0.0)) => {
                                 slots[d] = Some(DofSlot::Fixed(0.0))
                             }
-                            _ => return Err(case.invalid(
-                                &key,
-                                format!(
+                            _ => {
+                                return Err(case.invalid(
+                                    &key,
+                                    format!(
                                     "bonded platen: lateral DOF of node at {:?} is already tied",
                                     mesh.coords[n]
                                 ),
-                            )),
+                                ))
+                            }
                         }
                         origin[d] = Some(key.clone());
                     }
@@ -492,7 +494,9 @@ pub fn build_model(case: &Case, mesh: LacedMesh) -> Result<Model, CaseError> {
     // Loads.
     let mut reference_full = vec![0.0; 2 * n_nodes];
     let mut constant_full = vec![0.0; 2 * n_nodes];
-    let mut node_triangle: Option<Vec<usize>> = None;
+    // Third corner of the triangle owning each boundary edge (keyed by the sorted copy pair), built on the
+    // first distributed load.
+    let mut edge_third: Option<HashMap<(usize, usize), usize>> = None;
     for (i, l) in case.loads.iter().enumerate() {
         let key = format!("loads[{i}]");
         let g = group(&format!("{key}.group"), &l.group)?;
@@ -525,14 +529,15 @@ pub fn build_model(case: &Case, mesh: LacedMesh) -> Result<Model, CaseError> {
                         ),
                     ));
                 }
-                let owner = node_triangle.get_or_insert_with(|| {
-                    let mut o = vec![usize::MAX; n_nodes];
-                    for (t, tri) in mesh.triangles.iter().enumerate() {
-                        for &n in tri {
-                            o[n] = t;
+                let third_of = edge_third.get_or_insert_with(|| {
+                    let mut m = HashMap::with_capacity(3 * mesh.triangles.len());
+                    for tri in &mesh.triangles {
+                        for k in 0..3 {
+                            let (a, b) = (tri[k], tri[(k + 1) % 3]);
+                            m.insert(edge_key([a, b]), tri[(k + 2) % 3]);
                         }
                     }
-                    o
+                    m
                 });
                 for e in &g.edges {
                     let (p, q) = (mesh.coords[e[0]], mesh.coords[e[1]]);
@@ -540,13 +545,10 @@ pub fn build_model(case: &Case, mesh: LacedMesh) -> Result<Model, CaseError> {
                     let len = dx.hypot(dy);
                     let f = match l.kind {
                         LoadKind::Pressure => {
-                            // Outward normal: away from the third node of the triangle owning the edge.
-                            let t = owner[e[0]];
-                            let third = mesh.triangles[t]
-                                .iter()
-                                .copied()
-                                .find(|&n| n != e[0] && n != e[1]);
-                            let Some(third) = third else {
+                            // Outward normal: away from the third corner of the triangle owning the edge
+                            // (any other triangle at the edge's first node may have its other corners on
+                            // the same straight boundary, which decides nothing).
+                            let Some(&third) = third_of.get(&edge_key(*e)) else {
                                 return Err(case.invalid(
                                     &key,
                                     "edge of the group is not an edge of a triangle",
