@@ -860,12 +860,14 @@ fn check_restraints(model: &Model) -> Result<(), String> {
             union(&mut parent, f.nodes[1], f.nodes[3]);
         }
     }
-    /// A part: its nodes' bounding box and the orthonormal basis of its rigid-motion constraints.
+    /// A part: its nodes' bounding box, its regions and the orthonormal basis of its rigid-motion
+    /// constraints.
     #[derive(Default)]
     struct Part {
         size: usize,
         lo: [f64; 2],
         hi: [f64; 2],
+        regions: std::collections::BTreeSet<usize>,
         basis: Vec<[f64; 3]>,
     }
     let mut used = vec![false; n];
@@ -919,14 +921,26 @@ fn check_restraints(model: &Model) -> Result<(), String> {
             }
         }
     }
+    for (t, tri) in model.mesh.triangles.iter().enumerate() {
+        if let Some(p) = parts.get_mut(&find(&mut parent, tri[0])) {
+            p.regions.insert(model.mesh.triangle_region[t]);
+        }
+    }
     let mut problems: Vec<String> = parts
         .values()
         .filter(|p| p.basis.len() < 3)
         .map(|p| {
+            let names: Vec<String> = p
+                .regions
+                .iter()
+                .filter_map(|&r| model.mesh.regions.get(r))
+                .map(|r| format!("`{r}`"))
+                .collect();
             format!(
-                "the part of {} nodes in x ∈ [{:.4}, {:.4}], y ∈ [{:.4}, {:.4}] m has {} rigid-body mode(s) \
-                 not held",
+                "the part of {} nodes (region {}) in x ∈ [{:.4}, {:.4}], y ∈ [{:.4}, {:.4}] m has {} \
+                 rigid-body mode(s) not held",
                 p.size,
+                names.join(", "),
                 p.lo[0],
                 p.hi[0],
                 p.lo[1],
