@@ -152,7 +152,7 @@ pub struct MaterialSpec {
 }
 
 /// Which interior edges get an interface.
-#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum InsertSpec {
     /// `"all"` or `"none"`.
@@ -166,6 +166,38 @@ pub enum InsertSpec {
 pub enum InsertKeyword {
     All,
     None,
+}
+
+/// `insert = "all" | "none" | { regions = [...] } | { curves = [...] }`, with a message naming the accepted
+/// forms (an untagged enum would only say that no variant matched) and the table's own errors kept.
+impl<'de> Deserialize<'de> for InsertSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = InsertSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("\"all\", \"none\", { regions = [...] } or { curves = [...] }")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<InsertSpec, E> {
+                match v {
+                    "all" => Ok(InsertSpec::Keyword(InsertKeyword::All)),
+                    "none" => Ok(InsertSpec::Keyword(InsertKeyword::None)),
+                    other => Err(E::custom(format!(
+                        "`insert` must be \"all\", \"none\", {{ regions = [...] }} or {{ curves = [...] }}, \
+                         got \"{other}\""
+                    ))),
+                }
+            }
+            fn visit_map<M: serde::de::MapAccess<'de>>(
+                self,
+                map: M,
+            ) -> Result<InsertSpec, M::Error> {
+                InsertGroups::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                    .map(InsertSpec::Groups)
+            }
+        }
+        deserializer.deserialize_any(Visitor)
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
