@@ -53,6 +53,17 @@ pub struct RunOptions {
 /// uses the `.geo` of the same name beside it.
 pub fn load_mesh(case: &Case, size: Option<f64>, seed: Option<u64>) -> Result<Mesh, Error> {
     let path = case.mesh_path();
+    if !path.exists() {
+        return Err(case
+            .invalid(
+                "mesh.file",
+                format!(
+                    "{} does not exist (the path is relative to the case file's folder)",
+                    path.display()
+                ),
+            )
+            .into());
+    }
     let is_geo = path.extension().is_some_and(|e| e == "geo");
     let (size, seed) = (size.or(case.mesh.size), seed.or(case.mesh.seed));
     if is_geo {
