@@ -77,9 +77,9 @@ fn patch_errors(
     let mut umax: f64 = 0.0;
     for (n, x) in model.mesh.coords.iter().enumerate() {
         let w = homogeneous(strain, omega, *x);
-        for c in 0..2 {
-            du = du.max((sol.u[2 * n + c] - w[c]).abs());
-            umax = umax.max(w[c].abs());
+        for (c, wc) in w.iter().enumerate() {
+            du = du.max((sol.u[2 * n + c] - wc).abs());
+            umax = umax.max(wc.abs());
         }
     }
     let ds = max_abs(

@@ -185,12 +185,12 @@ force = {force:e}
         (ram.direction[0] - unit[0]).abs() < 1e-15 && (ram.direction[1] - unit[1]).abs() < 1e-15
     );
     for &n in group_nodes(&model, "right") {
-        for c in 0..2 {
+        for (c, d) in unit.iter().enumerate() {
             assert!(
-                (sol.u[2 * n + c] - unit[c] * sol.a[m]).abs() <= 1e-15 * sol.a[m].abs(),
+                (sol.u[2 * n + c] - d * sol.a[m]).abs() <= 1e-15 * sol.a[m].abs(),
                 "copy {n} component {c}: {} vs {}",
                 sol.u[2 * n + c],
-                unit[c] * sol.a[m]
+                d * sol.a[m]
             );
         }
     }
