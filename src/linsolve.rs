@@ -1,13 +1,28 @@
-//! Sparse direct solver: faer's supernodal LU with the symbolic analysis (COLAMD ordering, elimination tree,
-//! supernodes) done once per sparsity pattern and a numeric refactorisation per Newton iteration.
+//! Sparse direct solver with the symbolic analysis done once per sparsity pattern and a numeric
+//! refactorisation per Newton iteration.
 //!
-//! The matrix is square, stored in compressed sparse columns with `u32` indices; it may be unsymmetric
-//! (the cohesive tangent is). Right-hand sides are column-major blocks, solved in place.
+//! The matrix is square, stored in compressed sparse columns with `u32` indices; its pattern is symmetric
+//! (element blocks are square), its values may not be (the cohesive tangent is unsymmetric after
+//! softening). Two factorisations of faer 0.24 are used, behind one API:
+//! - **Cholesky** `LLᵀ` (supernodal, AMD ordering of the symmetric pattern) when the values are symmetric
+//!   (to `1e-12 √(a_ii a_jj)` per entry) and positive definite: every elastic tangent and every tangent of a
+//!   cohesive model before softening. Its fill is that of `A`, not of `AᵀA`.
+//! - **LU** with partial pivoting (supernodal, COLAMD ordering, the row/column structure planned on `AᵀA`)
+//!   otherwise. Its symbolic analysis is done on the first matrix that needs it and kept; a matrix that is
+//!   symmetric but not positive definite (Cholesky meets a non-positive pivot) is factorised by LU, and so
+//!   are all later ones (the tangent of a softening model rarely returns to definiteness).
+//!
+//! [`Method::Lu`] forces the LU path (the reference, and for measurements). Right-hand sides are
+//! column-major blocks, solved in place.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymmetricOrdering,
+};
 use faer::sparse::linalg::lu::{factorize_symbolic_lu, NumericLu, SymbolicLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::{MatMut, Par};
+use faer::{MatMut, Par, Side};
 
 /// Errors of the linear solver.
 #[derive(Debug, thiserror::Error)]
@@ -102,32 +117,161 @@ impl Pattern {
     }
 }
 
-/// LU factorisation that keeps its symbolic analysis and workspace across refactorisations.
-pub struct LuSolver {
-    pattern: Pattern,
+/// Which factorisation [`LuSolver`] may use.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Method {
+    /// Cholesky for symmetric positive definite values, LU otherwise (module documentation).
+    #[default]
+    Auto,
+    /// Always LU (COLAMD ordering).
+    Lu,
+}
+
+/// The factorisation of the last successful [`LuSolver::factorize`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Factorisation {
+    Cholesky,
+    Lu,
+}
+
+impl Factorisation {
+    /// `"cholesky"` or `"lu"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Factorisation::Cholesky => "cholesky",
+            Factorisation::Lu => "lu",
+        }
+    }
+}
+
+/// The Cholesky part: symbolic analysis (AMD), factor values and workspace.
+struct CholeskyPart {
+    symbolic: SymbolicCholesky<u32>,
+    values: Vec<f64>,
+    buffer: MemBuffer,
+}
+
+/// The LU part: symbolic analysis (COLAMD), numeric factors and workspace.
+struct LuPart {
     symbolic: SymbolicLu<u32>,
     numeric: NumericLu<u32, f64>,
-    factor_buffer: MemBuffer,
-    factorised: bool,
+    buffer: MemBuffer,
+}
+
+/// Sparse direct solver that keeps its symbolic analyses and workspaces across refactorisations (module
+/// documentation). The name is historical: it factorises by Cholesky when it can.
+pub struct LuSolver {
+    pattern: Pattern,
+    method: Method,
+    /// Position of entry `(c, r)` for every entry `(r, c)`; empty if the pattern is not symmetric.
+    transpose: Vec<u32>,
+    /// Position of the diagonal entry of every column.
+    diagonal: Vec<u32>,
+    cholesky: Option<CholeskyPart>,
+    lu: Option<LuPart>,
+    /// Set once a symmetric matrix was not positive definite: LU from then on.
+    cholesky_failed: bool,
+    factorised: Option<Factorisation>,
+    /// Values of the last successful factorisation.
+    last_values: Vec<f64>,
+    reused: usize,
     par: Par,
 }
 
+/// Relative asymmetry `|a_ij − a_ji| ≤ SYMMETRY_TOLERANCE √(|a_ii a_jj|)` accepted as symmetric (round-off of
+/// `BᵀDB` products and of rotated interface blocks is ~1e-16 of that scale).
+const SYMMETRY_TOLERANCE: f64 = 1e-12;
+
 impl LuSolver {
-    /// Symbolic analysis of `pattern` (done once per pattern).
+    /// Symbolic analysis of `pattern` (done once per pattern) for [`Method::Auto`].
     pub fn new(pattern: Pattern) -> Result<Self, SolveError> {
-        let symbolic = factorize_symbolic_lu(pattern.symbolic(), Default::default())
-            .map_err(|e| SolveError::Symbolic(format!("{e:?}")))?;
+        Self::with_method(pattern, Method::Auto)
+    }
+
+    /// Symbolic analysis for the given method: the Cholesky analysis for `Auto` on a symmetric pattern, the
+    /// LU analysis for `Lu` (or an unsymmetric pattern).
+    pub fn with_method(pattern: Pattern, method: Method) -> Result<Self, SolveError> {
+        let n = pattern.n;
+        let mut diagonal = vec![u32::MAX; n];
+        for c in 0..n {
+            if let Some(p) = pattern.position(c as u32, c as u32) {
+                diagonal[c] = p;
+            }
+        }
+        if diagonal.iter().any(|&p| p == u32::MAX) {
+            return Err(SolveError::Pattern("a diagonal entry is missing".into()));
+        }
+        let mut transpose = Vec::with_capacity(pattern.nnz());
+        for c in 0..n {
+            for p in pattern.col_ptr[c] as usize..pattern.col_ptr[c + 1] as usize {
+                match pattern.position(c as u32, pattern.row_idx[p]) {
+                    Some(q) => transpose.push(q),
+                    None => {
+                        transpose.clear();
+                        break;
+                    }
+                }
+            }
+            if transpose.len() < pattern.col_ptr[c + 1] as usize {
+                transpose.clear();
+                break;
+            }
+        }
         let par = Par::rayon(0);
-        let req = symbolic.factorize_numeric_lu_scratch::<f64>(par, Default::default());
-        let factor_buffer = MemBuffer::try_new(req)
-            .map_err(|_| SolveError::Symbolic("out of memory for the workspace".into()))?;
-        Ok(LuSolver {
+        let mut solver = LuSolver {
             pattern,
+            method,
+            transpose,
+            diagonal,
+            cholesky: None,
+            lu: None,
+            cholesky_failed: false,
+            factorised: None,
+            last_values: Vec::new(),
+            reused: 0,
+            par,
+        };
+        if method == Method::Auto && !solver.transpose.is_empty() {
+            solver.cholesky = Some(solver.cholesky_symbolic()?);
+        } else {
+            solver.lu = Some(solver.lu_symbolic()?);
+        }
+        Ok(solver)
+    }
+
+    fn cholesky_symbolic(&self) -> Result<CholeskyPart, SolveError> {
+        let symbolic = factorize_symbolic_cholesky(
+            self.pattern.symbolic(),
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            Default::default(),
+        )
+        .map_err(|e| SolveError::Symbolic(format!("{e:?}")))?;
+        let req = symbolic.factorize_numeric_llt_scratch::<f64>(self.par, Default::default());
+        let buffer = MemBuffer::try_new(req)
+            .map_err(|_| SolveError::Symbolic("out of memory for the workspace".into()))?;
+        let mut values = Vec::new();
+        values
+            .try_reserve_exact(symbolic.len_val())
+            .map_err(|_| SolveError::Symbolic("out of memory for the Cholesky factor".into()))?;
+        values.resize(symbolic.len_val(), 0.0);
+        Ok(CholeskyPart {
+            symbolic,
+            values,
+            buffer,
+        })
+    }
+
+    fn lu_symbolic(&self) -> Result<LuPart, SolveError> {
+        let symbolic = factorize_symbolic_lu(self.pattern.symbolic(), Default::default())
+            .map_err(|e| SolveError::Symbolic(format!("{e:?}")))?;
+        let req = symbolic.factorize_numeric_lu_scratch::<f64>(self.par, Default::default());
+        let buffer = MemBuffer::try_new(req)
+            .map_err(|_| SolveError::Symbolic("out of memory for the workspace".into()))?;
+        Ok(LuPart {
             symbolic,
             numeric: NumericLu::new(),
-            factor_buffer,
-            factorised: false,
-            par,
+            buffer,
         })
     }
 
@@ -136,8 +280,54 @@ impl LuSolver {
         &self.pattern
     }
 
-    /// Numeric factorisation of the matrix with values `vals` (same order as the pattern's entries).
+    /// The method this solver was built with.
+    pub fn method(&self) -> Method {
+        self.method
+    }
+
+    /// The factorisation of the last successful [`Self::factorize`], if any.
+    pub fn factorisation(&self) -> Option<Factorisation> {
+        self.factorised
+    }
+
+    /// Stored entries of the factor(s) prepared so far: `L` of the Cholesky analysis (supernodal storage),
+    /// `None` when only the LU analysis exists (faer does not expose its fill).
+    pub fn cholesky_factor_entries(&self) -> Option<usize> {
+        self.cholesky.as_ref().map(|c| c.symbolic.len_val())
+    }
+
+    /// Whether `vals` are symmetric to [`SYMMETRY_TOLERANCE`] (always false on an unsymmetric pattern).
+    fn is_symmetric(&self, vals: &[f64]) -> bool {
+        if self.transpose.is_empty() {
+            return false;
+        }
+        let p = &self.pattern;
+        (0..p.n).all(|c| {
+            let dc = vals[self.diagonal[c] as usize].abs();
+            (p.col_ptr[c] as usize..p.col_ptr[c + 1] as usize).all(|k| {
+                let r = p.row_idx[k] as usize;
+                if r <= c {
+                    return true;
+                }
+                let scale = (dc * vals[self.diagonal[r] as usize].abs()).sqrt();
+                (vals[k] - vals[self.transpose[k] as usize]).abs() <= SYMMETRY_TOLERANCE * scale
+            })
+        })
+    }
+
+    /// Numeric factorisation of the matrix with values `vals` (same order as the pattern's entries). Values
+    /// bit-identical to those of the last successful factorisation keep it (an elastic tangent, or any
+    /// tangent before the first inelastic point, is refactorised only once).
     pub fn factorize(&mut self, vals: &[f64]) -> Result<(), SolveError> {
+        if self.factorised.is_some() && vals == self.last_values.as_slice() {
+            self.reused += 1;
+            return Ok(());
+        }
+        self.refactorize(vals)
+    }
+
+    /// Numeric factorisation of `vals`, always (see [`Self::factorize`]).
+    pub fn refactorize(&mut self, vals: &[f64]) -> Result<(), SolveError> {
         if vals.len() != self.pattern.nnz() {
             return Err(SolveError::Pattern(format!(
                 "{} values for a pattern of {} entries",
@@ -145,14 +335,53 @@ impl LuSolver {
                 self.pattern.nnz()
             )));
         }
-        self.factorised = false;
+        self.factorised = None;
+        self.last_values.clear();
+        let which = self.factorize_values(vals)?;
+        self.factorised = Some(which);
+        self.last_values.extend_from_slice(vals);
+        Ok(())
+    }
+
+    /// Number of [`Self::factorize`] calls that kept the previous factorisation.
+    pub fn reused_factorisations(&self) -> usize {
+        self.reused
+    }
+
+    fn factorize_values(&mut self, vals: &[f64]) -> Result<Factorisation, SolveError> {
+        if self.method == Method::Auto && !self.cholesky_failed && self.is_symmetric(vals) {
+            if let Some(ch) = self.cholesky.as_mut() {
+                let a = SparseColMatRef::new(self.pattern.symbolic(), vals);
+                let stack = MemStack::new(&mut ch.buffer);
+                let result = ch.symbolic.factorize_numeric_llt(
+                    &mut ch.values,
+                    a,
+                    Side::Lower,
+                    LltRegularization::default(),
+                    self.par,
+                    stack,
+                    Default::default(),
+                );
+                match result {
+                    Ok(_) => return Ok(Factorisation::Cholesky),
+                    // Not positive definite (or singular): LU decides, now and from now on.
+                    Err(_) => self.cholesky_failed = true,
+                }
+            }
+        }
+        if self.lu.is_none() {
+            self.lu = Some(self.lu_symbolic()?);
+        }
+        let Some(lu) = self.lu.as_mut() else {
+            return Err(SolveError::Symbolic("LU analysis unavailable".into()));
+        };
         let a = SparseColMatRef::new(self.pattern.symbolic(), vals);
-        let stack = MemStack::new(&mut self.factor_buffer);
-        self.symbolic
-            .factorize_numeric_lu(&mut self.numeric, a, self.par, stack, Default::default())
+        let stack = MemStack::new(&mut lu.buffer);
+        lu.symbolic
+            .factorize_numeric_lu(&mut lu.numeric, a, self.par, stack, Default::default())
             .map_err(|e| match e {
                 faer::sparse::linalg::LuError::SymbolicSingular { index } => {
-                    let perm = self.symbolic.col_perm().arrays().0;
+                    let perm = lu.symbolic.col_perm().arrays().0;
                     let equation = perm.get(index).map_or(index, |&c| c as usize);
                     SolveError::Singular {
                         step: index,
@@ -161,31 +390,57 @@ impl LuSolver {
                 }
                 other => SolveError::Numeric(format!("{other:?}")),
             })?;
-        self.factorised = true;
-        Ok(())
+        Ok(Factorisation::Lu)
     }
 
     /// Solves `A X = B` in place for the `ncols` column-major right-hand sides in `rhs` (length `n·ncols`).
     pub fn solve_in_place(&self, rhs: &mut [f64], ncols: usize) -> Result<(), SolveError> {
         let n = self.pattern.n;
-        if !self.factorised {
+        let Some(which) = self.factorised else {
             return Err(SolveError::Numeric(
                 "solve called before a successful factorisation".into(),
             ));
-        }
+        };
         if rhs.len() != n * ncols {
             return Err(SolveError::Pattern(format!(
                 "right-hand side of length {} for n = {n}",
                 rhs.len()
             )));
         }
-        // `factorised` guarantees `numeric` came from `factorize_numeric_lu` on this pattern.
-        let lu = faer::sparse::linalg::lu::LuRef::new_unchecked(&self.symbolic, &self.numeric);
-        let req = self.symbolic.solve_in_place_scratch::<f64>(ncols, self.par);
-        let mut buf =
-            MemBuffer::try_new(req).map_err(|_| SolveError::Numeric("out of memory".into()))?;
         let mat = MatMut::from_column_major_slice_mut(rhs, n, ncols);
-        lu.solve_in_place_with_conj(faer::Conj::No, mat, self.par, MemStack::new(&mut buf));
+        match which {
+            Factorisation::Cholesky => {
+                let Some(ch) = self.cholesky.as_ref() else {
+                    return Err(SolveError::Numeric("Cholesky factor missing".into()));
+                };
+                let mut buf =
+                    MemBuffer::try_new(ch.symbolic.solve_in_place_scratch::<f64>(ncols, self.par))
+                        .map_err(|_| SolveError::Numeric("out of memory".into()))?;
+                LltRef::new(&ch.symbolic, &ch.values).solve_in_place_with_conj(
+                    faer::Conj::No,
+                    mat,
+                    self.par,
+                    MemStack::new(&mut buf),
+                );
+            }
+            Factorisation::Lu => {
+                let Some(lu) = self.lu.as_ref() else {
+                    return Err(SolveError::Numeric("LU factor missing".into()));
+                };
+                // `factorised` guarantees `numeric` came from `factorize_numeric_lu` on this pattern.
+                let lu_ref =
+                    faer::sparse::linalg::lu::LuRef::new_unchecked(&lu.symbolic, &lu.numeric);
+                let mut buf =
+                    MemBuffer::try_new(lu.symbolic.solve_in_place_scratch::<f64>(ncols, self.par))
+                        .map_err(|_| SolveError::Numeric("out of memory".into()))?;
+                lu_ref.solve_in_place_with_conj(
+                    faer::Conj::No,
+                    mat,
+                    self.par,
+                    MemStack::new(&mut buf),
+                );
+            }
+        }
         if rhs.iter().all(|v| v.is_finite()) {
             Ok(())
         } else {
@@ -271,5 +526,200 @@ mod tests {
         lu.factorize(&v).unwrap();
         let mut b = vec![0.0; 7];
         assert!(lu.solve_in_place(&mut b, 1).is_err());
+    }
+
+    /// A symmetric 2-D five-point Laplacian on an `m × m` grid with `shift` on the diagonal, plus random
+    /// symmetric off-diagonal couplings of distant pairs (a pattern AMD has to work on).
+    fn symmetric(m: usize, shift: f64) -> (Pattern, Vec<f64>) {
+        let n = m * m;
+        let id = |i: usize, j: usize| (j * m + i) as u32;
+        let mut e = Vec::new();
+        for j in 0..m {
+            for i in 0..m {
+                if i + 1 < m {
+                    e.push((id(i, j), id(i + 1, j)));
+                    e.push((id(i + 1, j), id(i, j)));
+                }
+                if j + 1 < m {
+                    e.push((id(i, j), id(i, j + 1)));
+                    e.push((id(i, j + 1), id(i, j)));
+                }
+            }
+        }
+        for k in 0..n / 7 {
+            let (a, b) = ((k * 31) % n, (k * 17 + 5) % n);
+            if a != b {
+                e.push((a as u32, b as u32));
+                e.push((b as u32, a as u32));
+            }
+        }
+        let p = Pattern::from_entries(n, e).unwrap();
+        let mut v = vec![0.0; p.nnz()];
+        for c in 0..n {
+            for k in p.col_ptr[c] as usize..p.col_ptr[c + 1] as usize {
+                let r = p.row_idx[k] as usize;
+                v[k] = if r == c {
+                    0.0
+                } else {
+                    -0.5 - 0.4 * (((r.min(c) * 13 + r.max(c) * 7) % 10) as f64 / 10.0)
+                };
+            }
+        }
+        // Diagonal: row sum magnitude (diagonally dominant, positive definite) plus the shift.
+        for c in 0..n {
+            let (lo, hi) = (p.col_ptr[c] as usize, p.col_ptr[c + 1] as usize);
+            let sum: f64 = v[lo..hi].iter().map(|x| x.abs()).sum();
+            let d = p.position(c as u32, c as u32).unwrap() as usize;
+            v[d] = sum + 0.1 + shift;
+        }
+        (p, v)
+    }
+
+    fn residual(p: &Pattern, v: &[f64], x: &[f64], b: &[f64]) -> f64 {
+        let mut ax = vec![0.0; p.n];
+        p.mul_vec(v, x, &mut ax);
+        ax.iter()
+            .zip(b)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
+            / b.iter().map(|b| b.abs()).fold(0.0, f64::max)
+    }
+
+    fn solve_with(method: Method, p: &Pattern, v: &[f64], b: &[f64]) -> (Vec<f64>, Factorisation) {
+        let mut s = LuSolver::with_method(p.clone(), method).unwrap();
+        s.factorize(v).unwrap();
+        let mut x = b.to_vec();
+        s.solve_in_place(&mut x, b.len() / p.n).unwrap();
+        (x, s.factorisation().unwrap())
+    }
+
+    #[test]
+    fn symmetric_positive_definite_uses_cholesky_and_agrees_with_lu() {
+        let (p, v) = symmetric(30, 0.0);
+        let n = p.n;
+        let b: Vec<f64> = (0..3 * n).map(|i| ((i * 11) % 17) as f64 - 8.0).collect();
+        let (xc, fc) = solve_with(Method::Auto, &p, &v, &b);
+        let (xl, fl) = solve_with(Method::Lu, &p, &v, &b);
+        assert_eq!((fc, fl), (Factorisation::Cholesky, Factorisation::Lu));
+        for k in 0..3 {
+            let cols = k * n..(k + 1) * n;
+            assert!(residual(&p, &v, &xc[cols.clone()], &b[cols.clone()]) < 1e-13);
+            assert!(residual(&p, &v, &xl[cols.clone()], &b[cols]) < 1e-13);
+        }
+        let diff = xc
+            .iter()
+            .zip(&xl)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        let scale = xl.iter().map(|a| a.abs()).fold(0.0, f64::max);
+        assert!(diff < 1e-12 * scale, "Cholesky and LU differ by {diff}");
+        let s = LuSolver::new(p).unwrap();
+        assert!(s.cholesky_factor_entries().is_some_and(|e| e >= n));
+    }
+
+    #[test]
+    fn round_off_asymmetry_is_symmetric_but_a_real_one_is_not() {
+        let (p, mut v) = symmetric(12, 0.0);
+        let b: Vec<f64> = (0..p.n).map(|i| (i % 5) as f64).collect();
+        // Perturb one off-diagonal entry by round-off: still Cholesky.
+        let k = p.position(1, 0).unwrap() as usize;
+        v[k] *= 1.0 + 1e-15;
+        assert_eq!(
+            solve_with(Method::Auto, &p, &v, &b).1,
+            Factorisation::Cholesky
+        );
+        // A real asymmetry (the cohesive tangent after softening): LU, and the solution is right.
+        v[k] *= 1.0 + 1e-6;
+        let (x, f) = solve_with(Method::Auto, &p, &v, &b);
+        assert_eq!(f, Factorisation::Lu);
+        assert!(residual(&p, &v, &x, &b) < 1e-13);
+    }
+
+    #[test]
+    fn symmetric_indefinite_falls_back_to_lu_and_stays_there() {
+        let (p, spd) = symmetric(12, 0.0);
+        let (_, mut indefinite) = symmetric(12, 0.0);
+        // Flip the sign of a few diagonal entries: symmetric, nonsingular, not positive definite.
+        for c in [3u32, 40, 77] {
+            let d = p.position(c, c).unwrap() as usize;
+            indefinite[d] = -indefinite[d];
+        }
+        let b: Vec<f64> = (0..p.n).map(|i| (i % 3) as f64 - 1.0).collect();
+        let mut s = LuSolver::new(p.clone()).unwrap();
+        s.factorize(&spd).unwrap();
+        assert_eq!(s.factorisation(), Some(Factorisation::Cholesky));
+        s.factorize(&indefinite).unwrap();
+        assert_eq!(s.factorisation(), Some(Factorisation::Lu));
+        let mut x = b.clone();
+        s.solve_in_place(&mut x, 1).unwrap();
+        assert!(residual(&p, &indefinite, &x, &b) < 1e-12);
+        // Positive definite again: LU is kept (sticky), still correct.
+        let spd2: Vec<f64> = spd.iter().map(|a| 2.0 * a).collect();
+        s.factorize(&spd2).unwrap();
+        assert_eq!(s.factorisation(), Some(Factorisation::Lu));
+        let mut x = b.clone();
+        s.solve_in_place(&mut x, 1).unwrap();
+        assert!(residual(&p, &spd2, &x, &b) < 1e-13);
+    }
+
+    #[test]
+    fn unchanged_values_keep_the_factorisation() {
+        let (p, v) = symmetric(10, 0.0);
+        let mut s = LuSolver::new(p.clone()).unwrap();
+        s.factorize(&v).unwrap();
+        s.factorize(&v).unwrap();
+        assert_eq!(s.reused_factorisations(), 1);
+        let mut w = v.clone();
+        w[0] *= 1.5;
+        s.factorize(&w).unwrap();
+        assert_eq!(
+            s.reused_factorisations(),
+            1,
+            "changed values are refactorised"
+        );
+        let b = vec![1.0; p.n];
+        let mut x = b.clone();
+        s.solve_in_place(&mut x, 1).unwrap();
+        assert!(residual(&p, &w, &x, &b) < 1e-13);
+        s.refactorize(&w).unwrap();
+        assert_eq!(s.reused_factorisations(), 1);
+        // A failed factorisation forgets the old one: no stale reuse, no stale solve.
+        let mut bad = w.clone();
+        for k in p.col_ptr[4] as usize..p.col_ptr[5] as usize {
+            bad[k] = 0.0;
+        }
+        for c in 0..p.n as u32 {
+            if let Some(k) = p.position(4, c) {
+                bad[k as usize] = 0.0;
+            }
+        }
+        let r = s.factorize(&bad).and_then(|_| {
+            let mut y = b.clone();
+            s.solve_in_place(&mut y, 1)
+        });
+        assert!(r.is_err(), "singular symmetric matrix accepted");
+    }
+
+    #[test]
+    fn unsymmetric_pattern_uses_lu() {
+        // Lower bidiagonal: (i, i−1) present, (i−1, i) absent.
+        let n = 50;
+        let e: Vec<(u32, u32)> = (1..n as u32).map(|i| (i, i - 1)).collect();
+        let p = Pattern::from_entries(n, e).unwrap();
+        let mut v = vec![0.0; p.nnz()];
+        for c in 0..n as u32 {
+            v[p.position(c, c).unwrap() as usize] = 2.0;
+            if let Some(k) = p.position(c + 1, c) {
+                v[k as usize] = -1.0;
+            }
+        }
+        let b = vec![1.0; n];
+        let (x, f) = solve_with(Method::Auto, &p, &v, &b);
+        assert_eq!(f, Factorisation::Lu);
+        assert!(residual(&p, &v, &x, &b) < 1e-14);
+        assert!(LuSolver::new(p)
+            .unwrap()
+            .cholesky_factor_entries()
+            .is_none());
     }
 }
