@@ -9,6 +9,7 @@
 
 pub mod analytical;
 pub mod assembly;
+pub mod bench;
 pub mod case;
 pub mod element;
 pub mod law;
