@@ -198,7 +198,7 @@ impl LuSolver {
                 diagonal[c] = p;
             }
         }
-        if diagonal.iter().any(|&p| p == u32::MAX) {
+        if diagonal.contains(&u32::MAX) {
             return Err(SolveError::Pattern("a diagonal entry is missing".into()));
         }
         let mut transpose = Vec::with_capacity(pattern.nnz());
