@@ -206,12 +206,19 @@ fn continuous_disc_matches_p1() {
 
     let want = json_number(&reference("disc_p1_summary.json"), &["reaction_top_jaw_N"]);
     assert!((want + 399.0657789627).abs() < 1e-9);
-    println!("P1 reaction: czfem {reaction:.10} N, FEniCSx {want:.10} N");
+    println!(
+        "P1 reaction: czfem {reaction:.10} N, FEniCSx {want:.10} N (relative {:.1e})",
+        (reaction - want).abs() / want.abs()
+    );
     assert!(
         (reaction - want).abs() < 1e-10 * want.abs(),
         "{reaction} vs {want}"
     );
     let energy = json_number(&reference("disc_p1_summary.json"), &["strain_energy_J"]);
+    println!(
+        "P1 strain energy: relative difference {:.1e}",
+        (sol.bulk_energy - energy).abs() / energy
+    );
     assert!((sol.bulk_energy - energy).abs() < 1e-10 * energy);
 }
 
@@ -274,9 +281,10 @@ fn laced_disc_matches_dg_and_shows_the_artificial_compliance() {
         let if_energy = json_number(&summary, &["energy_interface_J"]);
         println!(
             "α = {alpha}: copies max difference {:.3e} of max |u|; reaction czfem {reaction:.10} N, FEniCSx \
-             {want:.10} N; interface energy {:.6e} J vs {if_energy:.6e} J",
+             {want:.10} N (relative {:.1e}); interface energy relative difference {:.1e}",
             worst / umax,
-            sol.interface_energy
+            (reaction - want).abs() / want.abs(),
+            (sol.interface_energy - if_energy).abs() / if_energy
         );
         assert!(
             worst < 1e-8 * umax,
