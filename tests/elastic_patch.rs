@@ -7,8 +7,8 @@
 //! - A single straight interface under uniform tension opens by exactly σ/k_n and under shear slips by τ/k_s.
 //!
 //! Tolerances: "round-off" means `1e-11` relative to the largest displacement and `1e-9` relative to the
-//! applied stress. The LU of these small well-conditioned systems (condition number ~1e4) loses ~4 digits of
-//! the 16, and the measured errors are ~1e-14 to 1e-12; the bounds leave a margin of 10–100.
+//! applied stress. The direct solve of these small systems loses a few of the 16 digits; the measured
+//! errors are 1e-15 to 5e-14, so the bounds leave a margin of more than 100.
 
 mod common;
 
