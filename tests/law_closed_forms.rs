@@ -67,7 +67,10 @@ fn mode_i_peak_and_work() {
         let last = pts.last().unwrap();
         let w_ref = mode_i_work(&p);
         if !name.starts_with("capped") {
-            assert!((w_ref - p.gf_i()).abs() < 1e-9 * p.gf_i());
+            // GfI plus the energy of the rounded end of the tension curve (< 1e-6 GfI)
+            let expected = p.gf_i() + p.tension_rounding_energy();
+            assert!(p.tension_rounding_energy() < 1e-6 * p.gf_i());
+            assert!((w_ref - expected).abs() < 1e-9 * p.gf_i(), "{name}: {w_ref} vs {expected}");
         }
         let rel = (last.dissipated - w_ref).abs() / w_ref;
         assert!(
