@@ -839,7 +839,10 @@ impl Case {
             ));
         }
         if !(c.loose_tolerance > 0.0 && c.loose_tolerance < 1.0) {
-            return Err(self.invalid("control.loose_tolerance", format!("must lie in (0, 1), got {}", c.loose_tolerance)));
+            return Err(self.invalid(
+                "control.loose_tolerance",
+                format!("must lie in (0, 1), got {}", c.loose_tolerance),
+            ));
         }
         if !(c.force_floor >= 0.0 && c.force_floor < 1.0) {
             return Err(self.invalid(
@@ -876,7 +879,10 @@ impl Case {
             }
         }
         if !(c.energy_tolerance > 0.0 && c.energy_tolerance <= 1.0) {
-            return Err(self.invalid("control.energy_tolerance", format!("must lie in (0, 1], got {}", c.energy_tolerance)));
+            return Err(self.invalid(
+                "control.energy_tolerance",
+                format!("must lie in (0, 1], got {}", c.energy_tolerance),
+            ));
         }
         if c.load_steps == Some(0) {
             return Err(self.invalid("control.load_steps", "must be at least 1"));

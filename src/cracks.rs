@@ -79,4 +79,3 @@ pub fn centroid_of(model: &Model, ids: &[usize]) -> [f64; 2] {
 pub fn interface_midpoint(model: &Model, i: usize) -> [f64; 2] {
     centroid_of(model, &[i])
 }
-

@@ -70,7 +70,10 @@ fn mode_i_peak_and_work() {
             // GfI plus the energy of the rounded end of the tension curve (< 1e-6 GfI)
             let expected = p.gf_i() + p.tension_rounding_energy();
             assert!(p.tension_rounding_energy() < 1e-6 * p.gf_i());
-            assert!((w_ref - expected).abs() < 1e-9 * p.gf_i(), "{name}: {w_ref} vs {expected}");
+            assert!(
+                (w_ref - expected).abs() < 1e-9 * p.gf_i(),
+                "{name}: {w_ref} vs {expected}"
+            );
         }
         let rel = (last.dissipated - w_ref).abs() / w_ref;
         assert!(

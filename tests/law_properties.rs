@@ -354,21 +354,30 @@ fn shearing_an_open_crack_creates_no_compression() {
         let slip = 1.2 * c_end(&p);
         let pts = open_then_shear(&p, 0.3, slip);
         let sheared = &pts[401..];
+        // no compression beyond the law's yield tolerance (the open-crack ramp flow stops at σ = 0⁻)
+        let tol = 1e-10 * p.c0();
         assert!(
-            sheared.iter().all(|q| q.traction.x >= 0.0),
+            sheared.iter().all(|q| q.traction.x >= -tol),
             "{name}: compression from shearing an open crack"
         );
         assert!(
             sheared.iter().any(|q| q.regime == Regime::OpenShear),
-            "{name}: no sliding at sigma = 0"
+            "{name}: no sliding of the open crack"
         );
         for q in sheared {
             if q.regime == Regime::OpenShear {
-                assert_eq!(q.traction.x, 0.0);
-                let t0 = p.shear_strength_at_zero(q.state.kappa);
+                // on the surface, and at most the shear strength at σ = 0 (plus what the σ slack `tol` adds
+                // to the surface's τ, at most sqrt(2 μ c tol), ~2 Pa for SR1)
+                let f = gbk_yield(&p, q.traction, q.state.kappa);
                 assert!(
-                    (q.traction.y - t0).abs() <= 1e-9 * p.c0(),
-                    "{name}: slides at {:e}, tau0 = {t0:e}",
+                    f.abs() <= 1e-9 * p.c0(),
+                    "{name}: off the surface, F = {f:e}"
+                );
+                let t0 = p.shear_strength_at_zero(q.state.kappa);
+                let slack = (2.0 * p.mu() * p.c0() * tol).sqrt().max(1e-9 * p.c0());
+                assert!(
+                    q.traction.y.abs() <= t0 + slack,
+                    "{name}: slides at {:e} above tau0 = {t0:e}",
                     q.traction.y
                 );
             }

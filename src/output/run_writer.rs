@@ -8,6 +8,7 @@
 //! (cumulative dissipated energy per unit interface area, J/m²).
 
 use crate::case::{Case, TestKind, VtuEncoding};
+use crate::cracks::{interface_damage, interface_mode};
 use crate::law::gbk::GbkState;
 use crate::model::Model;
 use crate::output::csv::write_path_csv;
@@ -16,7 +17,6 @@ use crate::output::pvd::{step_file_name, PvdWriter};
 use crate::output::vtu::{
     interface_quads, write_vtu, CellArray, Encoding, PointArray, Values, VtuGrid,
 };
-use crate::cracks::{interface_damage, interface_mode};
 use crate::solver::path::{Observer, PathOutcome, StepRecord, StepView};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::HashMap;

@@ -80,7 +80,12 @@ impl Constraint<'_> {
                 let g = c.iter().zip(da).map(|(x, y)| x * y).sum::<f64>() - target;
                 // an increment tiny against the accumulated value cannot be met better than round-off
                 let total: f64 = c.iter().zip(a).map(|(x, y)| (x * y).abs()).sum();
-                Linearised { g, h: Some(c.to_vec()), w: 0.0, scale: target.abs().max(1e-9 * total) }
+                Linearised {
+                    g,
+                    h: Some(c.to_vec()),
+                    w: 0.0,
+                    scale: target.abs().max(1e-9 * total),
+                }
             }
             Constraint::Dissipation { target } => {
                 let d = dissipation(model, points);

@@ -224,8 +224,7 @@ impl<'m> System<'m> {
             return Err(NewtonFailure::NotFinite);
         }
         let da: Vec<f64> = state.a.iter().zip(&start.a).map(|(a, b)| a - b).collect();
-        let lin =
-            constraint.linearise(
+        let lin = constraint.linearise(
             self.model,
             committed,
             &state.points,
@@ -253,8 +252,10 @@ impl<'m> System<'m> {
             rel <= settings.loose_tolerance
                 && lin.g.abs() <= settings.loose_tolerance * lin.scale.max(f64::MIN_POSITIVE)
         };
-        let merit = |rel: f64, lin: &Linearised| rel + lin.g.abs() / lin.scale.max(f64::MIN_POSITIVE);
-        let (mut rel, mut lin) = self.measure(committed, start, state, constraint, settings, None)?;
+        let merit =
+            |rel: f64, lin: &Linearised| rel + lin.g.abs() / lin.scale.max(f64::MIN_POSITIVE);
+        let (mut rel, mut lin) =
+            self.measure(committed, start, state, constraint, settings, None)?;
         let mut first = None;
         let mut history: Vec<f64> = Vec::new();
         let mut delta_a = vec![0.0; n];
@@ -268,7 +269,8 @@ impl<'m> System<'m> {
             if debug_points() {
                 previous_points = Some(state.points.clone());
             }
-            let g_ok = lin.g.abs() <= settings.tolerance * lin.scale.max(f64::MIN_POSITIVE) || lin.g == 0.0;
+            let g_ok = lin.g.abs() <= settings.tolerance * lin.scale.max(f64::MIN_POSITIVE)
+                || lin.g == 0.0;
             if debug_enabled() {
                 let mut regimes = std::collections::BTreeMap::new();
                 for p in state.points.iter().flatten() {
@@ -280,11 +282,17 @@ impl<'m> System<'m> {
                 );
             }
             if it > 0 && rel <= settings.tolerance && g_ok {
-                return Ok(Converged { iterations: it, loose: false });
+                return Ok(Converged {
+                    iterations: it,
+                    loose: false,
+                });
             }
             if it == settings.max_iterations {
                 if loose_ok(rel, &lin) {
-                    return Ok(Converged { iterations: it, loose: true });
+                    return Ok(Converged {
+                        iterations: it,
+                        loose: true,
+                    });
                 }
                 return Err(NewtonFailure::MaxIterations(it, rel));
             }
@@ -305,7 +313,10 @@ impl<'m> System<'m> {
                     return Err(NewtonFailure::Stagnating(rel));
                 }
                 if rel > 0.9 * old && loose_ok(rel, &lin) {
-                    return Ok(Converged { iterations: it, loose: true });
+                    return Ok(Converged {
+                        iterations: it,
+                        loose: true,
+                    });
                 }
             }
             let (df, dr) = self.solve_bordered()?;
@@ -335,7 +346,14 @@ impl<'m> System<'m> {
                     state.a[e] = base.a[e] + alpha * delta_a[e];
                 }
                 state.lambda = base.lambda + alpha * dl;
-                match self.measure(committed, start, state, constraint, settings, Some(&base.points)) {
+                match self.measure(
+                    committed,
+                    start,
+                    state,
+                    constraint,
+                    settings,
+                    Some(&base.points),
+                ) {
                     Ok((r, l)) => {
                         let m = merit(r, &l);
                         if m < m0 || it == 0 || r <= settings.tolerance {
@@ -360,12 +378,22 @@ impl<'m> System<'m> {
                     state.a[e] = base.a[e] + alpha * delta_a[e];
                 }
                 state.lambda = base.lambda + alpha * dl;
-                let (r, l) = self.measure(committed, start, state, constraint, settings, Some(&base.points))?;
+                let (r, l) = self.measure(
+                    committed,
+                    start,
+                    state,
+                    constraint,
+                    settings,
+                    Some(&base.points),
+                )?;
                 rel = r;
                 lin = l;
             }
         }
-        Err(NewtonFailure::MaxIterations(settings.max_iterations, f64::NAN))
+        Err(NewtonFailure::MaxIterations(
+            settings.max_iterations,
+            f64::NAN,
+        ))
     }
 }
 
@@ -376,7 +404,12 @@ fn debug_points() -> bool {
     *ON.get_or_init(|| std::env::var_os("CZFEM_DEBUG_POINTS").is_some())
 }
 
-fn debug_switches(model: &Model, committed: &[[GbkState; 2]], prev: &[[PointResult; 2]], now: &[[PointResult; 2]]) {
+fn debug_switches(
+    model: &Model,
+    committed: &[[GbkState; 2]],
+    prev: &[[PointResult; 2]],
+    now: &[[PointResult; 2]],
+) {
     for (i, (p, q)) in prev.iter().zip(now).enumerate() {
         for k in 0..2 {
             if p[k].response.regime == q[k].response.regime {

@@ -288,7 +288,11 @@ pub fn run_path(
 }
 
 impl<'m, 'o> Runner<'m, 'o> {
-    fn new(model: &'m Model, settings: &'m PathSettings, observer: &'o mut dyn Observer) -> Result<Self, PathError> {
+    fn new(
+        model: &'m Model,
+        settings: &'m PathSettings,
+        observer: &'o mut dyn Observer,
+    ) -> Result<Self, PathError> {
         let ctl = &settings.control;
         let f_ref_norm = norm(&model.reference_load);
         if f_ref_norm == 0.0 {
@@ -299,9 +303,11 @@ impl<'m, 'o> Runner<'m, 'o> {
         let load_platen = model.load_platen;
         let platen_master = load_platen.and_then(|p| model.platens[p].master);
         let monitor = match &ctl.monitor {
-            Some(name) => {
-                Some(model.monitor(name).ok_or_else(|| PathError::Config(format!("no monitor `{name}`")))?)
-            }
+            Some(name) => Some(
+                model
+                    .monitor(name)
+                    .ok_or_else(|| PathError::Config(format!("no monitor `{name}`")))?,
+            ),
             None => None,
         };
         let monitor_c = monitor.map(|m| model.monitors[m].equation_vector(&model.dofs));
@@ -328,7 +334,9 @@ impl<'m, 'o> Runner<'m, 'o> {
             ));
         }
         if mode == Mode::Indirect && monitor_c.is_none() {
-            return Err(PathError::Config("indirect control needs control.monitor".into()));
+            return Err(PathError::Config(
+                "indirect control needs control.monitor".into(),
+            ));
         }
         let system = System::new(model)?;
         Ok(Runner {
@@ -339,13 +347,26 @@ impl<'m, 'o> Runner<'m, 'o> {
             observer,
             committed: vec![[GbkState::default(); 2]; model.mesh.interfaces.len()],
             state: State::zero(model),
-            ledger: Ledger { external_work: 0.0, dissipated: 0.0, u: Vec::new(), f: Vec::new() },
+            ledger: Ledger {
+                external_work: 0.0,
+                dissipated: 0.0,
+                u: Vec::new(),
+                f: Vec::new(),
+            },
             interface_dissipation: vec![0.0; model.mesh.interfaces.len()],
             records: Vec::new(),
             mode,
             auto: ctl.mode == ControlMode::Auto,
-            sizes: Sizes { load: 0.0, monitor: 0.0, platen: 0.0, dissipation: 0.0 },
-            schedule: Schedule { targets: ctl.targets.clone().unwrap_or_default(), next: 0 },
+            sizes: Sizes {
+                load: 0.0,
+                monitor: 0.0,
+                platen: 0.0,
+                dissipation: 0.0,
+            },
+            schedule: Schedule {
+                targets: ctl.targets.clone().unwrap_or_default(),
+                next: 0,
+            },
             monitor,
             monitor_c,
             master_c,
@@ -379,7 +400,9 @@ impl<'m, 'o> Runner<'m, 'o> {
     }
 
     fn newton_settings(&self) -> NewtonSettings {
-        let force = self.peak_force_norm.max(self.f_ref_norm * self.state.lambda.abs());
+        let force = self
+            .peak_force_norm
+            .max(self.f_ref_norm * self.state.lambda.abs());
         NewtonSettings {
             tolerance: self.ctl.tolerance,
             force_floor: self.ctl.force_floor * force,
@@ -391,38 +414,67 @@ impl<'m, 'o> Runner<'m, 'o> {
     /// Initial equilibrium (constant loads, prescribed values), the elastic predictor and the first sizes.
     fn initial(&mut self) -> Result<(), PathError> {
         let model = self.model;
-        let nonzero_fixed = model.dofs.slots.iter().any(|s| matches!(s, DofSlot::Fixed(v) if *v != 0.0));
+        let nonzero_fixed = model
+            .dofs
+            .slots
+            .iter()
+            .any(|s| matches!(s, DofSlot::Fixed(v) if *v != 0.0));
         let constant = model.constant_load.iter().any(|v| *v != 0.0);
         if nonzero_fixed || constant {
             let start = self.state.clone();
-            let settings = NewtonSettings { force_floor: 1e-9 * self.f_ref_norm, ..self.newton_settings() };
+            let settings = NewtonSettings {
+                force_floor: 1e-9 * self.f_ref_norm,
+                ..self.newton_settings()
+            };
             let mut trial = self.state.clone();
-            self.system
-                .iterate(&self.committed, &start, &mut trial, &Constraint::Load { target: 0.0 }, &settings)?;
+            self.system.iterate(
+                &self.committed,
+                &start,
+                &mut trial,
+                &Constraint::Load { target: 0.0 },
+                &settings,
+            )?;
             self.state = trial;
             for (c, p) in self.committed.iter_mut().zip(&self.state.points) {
                 *c = [p[0].response.state, p[1].response.state];
             }
             // work of the initial loading, applied proportionally from zero (exact when it is elastic)
-            self.ledger.external_work =
-                0.5 * self.system.f_full.iter().zip(&self.system.u_full).map(|(f, u)| f * u).sum::<f64>();
+            self.ledger.external_work = 0.5
+                * self
+                    .system
+                    .f_full
+                    .iter()
+                    .zip(&self.system.u_full)
+                    .map(|(f, u)| f * u)
+                    .sum::<f64>();
             self.ledger.dissipated = self.state.energies.dissipation;
         }
         // Tangent response to the reference load (an extra factorisation, once).
         let mut probe = self.state.clone();
-        let d_f = self.system.reference_response(&self.committed, &mut probe)?;
-        self.system.evaluate(&self.committed, &mut self.state, false)?;
+        let d_f = self
+            .system
+            .reference_response(&self.committed, &mut probe)?;
+        self.system
+            .evaluate(&self.committed, &mut self.state, false)?;
         self.ledger.u = self.system.u_full.clone();
         self.ledger.f = self.system.f_full.clone();
         self.lambda_yield = first_yield(model, &self.committed, &self.system.u_full, &d_f);
         self.monitor_rate = self.monitor_c.as_ref().map(|c| dot(c, &d_f));
         self.platen_rate = self.platen_master.map(|m| d_f[m as usize]);
-        self.monitor_sign = self.monitor_rate.map_or(1.0, |r| if r < 0.0 { -1.0 } else { 1.0 });
-        self.master_sign = self.platen_rate.map_or(1.0, |r| if r < 0.0 { -1.0 } else { 1.0 });
+        self.monitor_sign = self
+            .monitor_rate
+            .map_or(1.0, |r| if r < 0.0 { -1.0 } else { 1.0 });
+        self.master_sign = self
+            .platen_rate
+            .map_or(1.0, |r| if r < 0.0 { -1.0 } else { 1.0 });
 
         let ctl = self.ctl;
         let elastic_target = self.target_lambda.unwrap_or(1.0);
-        let lambda_scale = if self.lambda_yield.is_finite() { self.lambda_yield } else { elastic_target };
+        let lambda_scale = if self.lambda_yield.is_finite() {
+            self.lambda_yield
+        } else {
+            elastic_target
+        };
         self.sizes.load = match (ctl.initial_increment, ctl.load_steps) {
             (Some(v), _) if matches!(ctl.mode, ControlMode::Load | ControlMode::Auto) => v,
             (_, Some(n)) => elastic_target / n as f64,
@@ -465,7 +517,10 @@ impl<'m, 'o> Runner<'m, 'o> {
                 size
             }
             Mode::Displacement => {
-                let now = self.records.last().map_or(0.0, |r| r.platen_disp_m * self.load_sign);
+                let now = self
+                    .records
+                    .last()
+                    .map_or(0.0, |r| r.platen_disp_m * self.load_sign);
                 let (d, next) = self.schedule.increment(now, size, self.master_sign);
                 schedule_next = next;
                 d
@@ -478,7 +533,12 @@ impl<'m, 'o> Runner<'m, 'o> {
             }
             Mode::Dissipation => size,
         };
-        Plan { mode, target, size: target.abs(), schedule_next }
+        Plan {
+            mode,
+            target,
+            size: target.abs(),
+            schedule_next,
+        }
     }
 
     /// The main loop; returns the status line and whether the run completed.
@@ -504,19 +564,34 @@ impl<'m, 'o> Runner<'m, 'o> {
                 ));
             }
             if step > self.stop.max_steps {
-                return Ok((format!("stopped: step limit of {} reached", self.stop.max_steps), false));
+                return Ok((
+                    format!("stopped: step limit of {} reached", self.stop.max_steps),
+                    false,
+                ));
             }
             let plan = self.plan();
             let start = self.state.clone();
             let mut trial = self.predictor(&plan);
             let constraint = match plan.mode {
-                Mode::Load => Constraint::Load { target: plan.target },
-                Mode::Displacement => Constraint::Linear { c: self.master_c.as_deref().unwrap_or(&[]), target: plan.target },
-                Mode::Indirect => Constraint::Linear { c: self.monitor_c.as_deref().unwrap_or(&[]), target: plan.target },
-                Mode::Dissipation => Constraint::Dissipation { target: plan.target },
+                Mode::Load => Constraint::Load {
+                    target: plan.target,
+                },
+                Mode::Displacement => Constraint::Linear {
+                    c: self.master_c.as_deref().unwrap_or(&[]),
+                    target: plan.target,
+                },
+                Mode::Indirect => Constraint::Linear {
+                    c: self.monitor_c.as_deref().unwrap_or(&[]),
+                    target: plan.target,
+                },
+                Mode::Dissipation => Constraint::Dissipation {
+                    target: plan.target,
+                },
             };
             let settings = self.newton_settings();
-            let result = self.system.iterate(&self.committed, &start, &mut trial, &constraint, &settings);
+            let result =
+                self.system
+                    .iterate(&self.committed, &start, &mut trial, &constraint, &settings);
             match result {
                 Ok(Converged { iterations, loose }) => {
                     // Energy accuracy of the step.
@@ -527,7 +602,11 @@ impl<'m, 'o> Runner<'m, 'o> {
                     let allowed = self.ctl.energy_tolerance * dd.max(self.ledger.dissipated / 50.0)
                         + 1e-7 * (self.ledger.external_work.abs() + dw.abs());
                     let inelastic = dd > 0.0
-                        || trial.points.iter().flatten().any(|p| p.response.regime != Regime::Elastic);
+                        || trial
+                            .points
+                            .iter()
+                            .flatten()
+                            .any(|p| p.response.regime != Regime::Elastic);
                     // (elastic steps too: the trapezoid rule is inexact across a contact kink)
                     if error.abs() > allowed && accuracy_retries < 12 {
                         accuracy_retries += 1;
@@ -557,8 +636,9 @@ impl<'m, 'o> Runner<'m, 'o> {
                     let step_dissipation = dd;
                     self.emit(rec, is_peak)?;
                     // Next size: iteration rule, and no faster growth than the accuracy allows.
-                    let mut factor =
-                        0.5f64.powf((iterations as f64 - self.ctl.optimal_iterations as f64) / 4.0).clamp(0.25, 2.0);
+                    let mut factor = 0.5f64
+                        .powf((iterations as f64 - self.ctl.optimal_iterations as f64) / 4.0)
+                        .clamp(0.25, 2.0);
                     if error.abs() > 0.0 && allowed > 0.0 {
                         factor = factor.min((0.8 * (allowed / error.abs()).sqrt()).max(0.5));
                     }
@@ -627,7 +707,9 @@ impl<'m, 'o> Runner<'m, 'o> {
     /// their branch (a tangent predictor from the committed state sees them elastic and overshoots).
     fn predictor(&self, plan: &Plan) -> State {
         let mut trial = self.state.clone();
-        let Some((da, dl, dd)) = &self.last_increment else { return trial };
+        let Some((da, dl, dd)) = &self.last_increment else {
+            return trial;
+        };
         let previous = match plan.mode {
             Mode::Load => return trial,
             Mode::Dissipation => *dd,
@@ -650,8 +732,8 @@ impl<'m, 'o> Runner<'m, 'o> {
         let model = self.model;
         for (i, (c, p)) in self.committed.iter_mut().zip(&trial.points).enumerate() {
             *c = [p[0].response.state, p[1].response.state];
-            self.interface_dissipation[i] +=
-                model.frames[i].weight(model.thickness) * (p[0].response.dissipation + p[1].response.dissipation);
+            self.interface_dissipation[i] += model.frames[i].weight(model.thickness)
+                * (p[0].response.dissipation + p[1].response.dissipation);
         }
         self.ledger.dissipated += trial.energies.dissipation;
         self.ledger.external_work += dw;
@@ -672,8 +754,12 @@ impl<'m, 'o> Runner<'m, 'o> {
             Some(p) => state.lambda * model.platens[p].force.abs(),
             None => state.lambda * self.f_ref_norm,
         };
-        let platen_disp_m = self.platen_master.map_or(0.0, |m| self.load_sign * state.a[m as usize]);
-        let monitor_m = self.monitor.map_or(0.0, |m| model.monitors[m].value(&self.system.u_full));
+        let platen_disp_m = self
+            .platen_master
+            .map_or(0.0, |m| self.load_sign * state.a[m as usize]);
+        let monitor_m = self
+            .monitor
+            .map_or(0.0, |m| model.monitors[m].value(&self.system.u_full));
         let stored = stored(state);
         let (ct, cs, soft) = crack_counts(model, &self.committed);
         let w = self.ledger.external_work;
@@ -706,12 +792,17 @@ impl<'m, 'o> Runner<'m, 'o> {
         if is_peak {
             self.peak_load = rec.load_n;
             self.peak_step = step;
-            self.counts_at_peak = (rec.cracked_tension, rec.cracked_shear, rec.softening_interfaces);
+            self.counts_at_peak = (
+                rec.cracked_tension,
+                rec.cracked_shear,
+                rec.softening_interfaces,
+            );
         }
         let n_if = self.committed.len();
         if self.first_softening.is_none() && rec.softening_interfaces > 0 {
-            let ids: Vec<usize> =
-                (0..n_if).filter(|&i| self.committed[i][0].kappa > 0.0 || self.committed[i][1].kappa > 0.0).collect();
+            let ids: Vec<usize> = (0..n_if)
+                .filter(|&i| self.committed[i][0].kappa > 0.0 || self.committed[i][1].kappa > 0.0)
+                .collect();
             self.first_softening = Some(FirstCrack {
                 step,
                 load_n: rec.load_n,
@@ -720,8 +811,9 @@ impl<'m, 'o> Runner<'m, 'o> {
             });
         }
         if self.first_full_crack.is_none() && rec.cracked_interfaces > 0 {
-            let ids: Vec<usize> =
-                (0..n_if).filter(|&i| interface_mode(model, i, &self.committed[i]).abs() == 2.0).collect();
+            let ids: Vec<usize> = (0..n_if)
+                .filter(|&i| interface_mode(model, i, &self.committed[i]).abs() == 2.0)
+                .collect();
             self.first_full_positions = ids.iter().map(|&i| interface_midpoint(model, i)).collect();
             self.first_full_crack = Some(FirstCrack {
                 step,
@@ -751,7 +843,9 @@ impl<'m, 'o> Runner<'m, 'o> {
             return Some("last control target reached".into());
         }
         if self.mode == Mode::Load {
-            let t = self.target_lambda.or(if self.has_cohesive { None } else { Some(1.0) });
+            let t = self
+                .target_lambda
+                .or(if self.has_cohesive { None } else { Some(1.0) });
             if let Some(t) = t {
                 if (self.state.lambda - t).abs() <= 1e-12 * t.abs().max(1.0) {
                     return Some(format!("target load factor {t} reached"));
@@ -759,7 +853,8 @@ impl<'m, 'o> Runner<'m, 'o> {
             }
         }
         if let Some(f) = self.stop.load_fraction {
-            if self.peak_step < rec.step && self.peak_load > 0.0 && rec.load_n < f * self.peak_load {
+            if self.peak_step < rec.step && self.peak_load > 0.0 && rec.load_n < f * self.peak_load
+            {
                 return Some(format!("load fell below {:.0} % of the peak", 100.0 * f));
             }
         }
@@ -787,7 +882,8 @@ impl<'m, 'o> Runner<'m, 'o> {
     }
 
     fn dissipation_threshold(&self) -> f64 {
-        self.dissipation_threshold.unwrap_or(1e-4 * self.ledger.external_work.abs())
+        self.dissipation_threshold
+            .unwrap_or(1e-4 * self.ledger.external_work.abs())
     }
 
     /// Auto mode after a converged step.
@@ -796,12 +892,15 @@ impl<'m, 'o> Runner<'m, 'o> {
         let next = match self.mode {
             Mode::Load if inelastic => Some(self.fallback()).filter(|m| *m != Mode::Load),
             Mode::Indirect | Mode::Displacement
-                if self.dissipation_holdoff == 0 && step_dissipation > self.dissipation_threshold() =>
+                if self.dissipation_holdoff == 0
+                    && step_dissipation > self.dissipation_threshold() =>
             {
                 self.sizes.dissipation = step_dissipation;
                 Some(Mode::Dissipation)
             }
-            Mode::Dissipation if self.sizes.dissipation < self.dissipation_threshold() => Some(self.fallback()),
+            Mode::Dissipation if self.sizes.dissipation < self.dissipation_threshold() => {
+                Some(self.fallback())
+            }
             _ => None,
         };
         if let Some(next) = next {
@@ -851,8 +950,13 @@ impl<'m, 'o> Runner<'m, 'o> {
             }
         }
         let sep = if why.is_empty() { "" } else { " " };
-        self.observer.message(&format!("step {step}: {} → {} control{sep}{why}", self.mode.name(), next.name()));
-        self.mode_switches.push((step, self.mode.name(), next.name()));
+        self.observer.message(&format!(
+            "step {step}: {} → {} control{sep}{why}",
+            self.mode.name(),
+            next.name()
+        ));
+        self.mode_switches
+            .push((step, self.mode.name(), next.name()));
         self.mode = next;
     }
 
@@ -902,7 +1006,9 @@ fn first_yield(model: &Model, committed: &[[GbkState; 2]], u0: &[f64], d_f: &[f6
     (0..model.mesh.interfaces.len())
         .into_par_iter()
         .map(|i| {
-            let InterfaceLaw::Gbk(p) = &model.laws[i] else { return f64::INFINITY };
+            let InterfaceLaw::Gbk(p) = &model.laws[i] else {
+                return f64::INFINITY;
+            };
             let f = &model.mesh.interfaces[i];
             let r = model.frames[i].rotation();
             let jump = |u: &[f64], k: usize| {
@@ -913,7 +1019,8 @@ fn first_yield(model: &Model, committed: &[[GbkState; 2]], u0: &[f64], d_f: &[f6
             for k in 0..2 {
                 let q = &committed[i][k];
                 let (j0, jf) = (jump(u0, k), jump(&u_f, k));
-                let yields = |lam: f64| gbk_yield(p, gbk_elastic(p, q, j0 + jf * lam).0, q.kappa) > 0.0;
+                let yields =
+                    |lam: f64| gbk_yield(p, gbk_elastic(p, q, j0 + jf * lam).0, q.kappa) > 0.0;
                 let tf = gbk_elastic(p, q, jf).0.norm();
                 if tf == 0.0 || yields(0.0) {
                     continue;

@@ -64,7 +64,8 @@ pub enum Regime {
     Friction,
     /// Corner return at the sharp apex `(σt_e, 0)` of the capped surface (`a = 0`, `σt_e > 0`).
     Corner,
-    /// Corner return at σ = 0 of an open crack: slides at `τ0(κ) > 0` (open_shear = "slide").
+    /// An open crack sliding (open_shear = "slide"): the smooth return with the open-crack ramp flow landing
+    /// within the ramp (0 ≤ σ < 0.05 σt0), or the σ = 0 corner at τ0(κ).
     OpenShear,
     /// Return to `t = 0`: the crack is fully opened (`σt_e = 0`, open) or both strengths are exhausted.
     FullySoftened,
@@ -272,7 +273,9 @@ pub fn gbk_update(
                 Regime::OpenShear
             }
         }
-        ReturnKind::Smooth => {
+        ReturnKind::OpenRamp if t == Vector2::zeros() => Regime::FullySoftened,
+        ReturnKind::OpenRamp if t.x < surface::OPEN_RAMP * p.sigma_t0 => Regime::OpenShear,
+        ReturnKind::Smooth | ReturnKind::OpenRamp => {
             if ret.tensile {
                 if du.x.abs() >= du.y.abs() {
                     Regime::Tension

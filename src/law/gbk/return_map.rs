@@ -12,7 +12,7 @@
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 use super::params::GbkParams;
-use super::surface::{surface_sigma, yield_value, Flow, Strength};
+use super::surface::{surface_sigma, yield_value, Flow, Strength, OPEN_RAMP, OPEN_RAMP_SHIFT};
 
 /// Which return was taken.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -20,6 +20,8 @@ pub(crate) enum ReturnKind {
     Smooth,
     Apex,
     OpenCorner,
+    /// Smooth return of an open crack with the ramp flow (`Flow::OpenRamp`).
+    OpenRamp,
 }
 
 /// Result of a successful return.
@@ -144,11 +146,28 @@ pub(crate) fn return_map(p: &GbkParams, inp: &ReturnInput) -> Result<Returned, S
         // closing in this step: slides at σ = σ_tr without riding up
         return smooth(p, inp, s, Flow::Slip);
     }
+    if p.strength(inp.kappa_n).ste == 0.0 {
+        // fully opened crack: t = 0
+        if let Some(r) = open_corner(p, inp, s) {
+            return Ok(r);
+        }
+    }
     let sol = match smooth(p, inp, s, Flow::OpenRamp) {
-        Ok(sol) => sol,
+        Ok(sol) => Returned {
+            kind: ReturnKind::OpenRamp,
+            ..sol
+        },
         Err(e) => return open_corner(p, inp, s).ok_or(e),
     };
-    if sol.t.x >= -residual_tolerance(p, inp) {
+    if sol.strength.ste == 0.0 {
+        // the return exhausted the tensile strength: the crack is fully opened in this step, t = 0
+        if let Some(r) = open_corner(p, inp, s) {
+            return Ok(r);
+        }
+    }
+    // the ramp flow may land a hair below σ = 0 (at most its shift, within the return's own tolerance)
+    let floor = residual_tolerance(p, inp).max(10.0 * OPEN_RAMP_SHIFT * OPEN_RAMP * p.sigma_t0);
+    if sol.t.x >= -floor {
         let mut sol = sol;
         sol.tensile = true;
         return Ok(sol);
@@ -398,6 +417,13 @@ fn smooth(p: &GbkParams, inp: &ReturnInput, s: f64, flow: Flow) -> Result<Return
             }
             (x, ev)
         }
+    };
+    // The ramp flow makes the σ-equation nearly degenerate at the ramp's foot, where Newton meets the residual
+    // tolerance before the iterate is accurate enough for the consistent tangent: polish it to round-off.
+    let (x, ev) = if flow == Flow::OpenRamp {
+        polish(p, inp, flow, x, 0.0).unwrap_or((x, ev))
+    } else {
+        (x, ev)
     };
     if !(x[1] >= 0.0 && x[2] >= 0.0) {
         return Err(format!(

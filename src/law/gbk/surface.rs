@@ -6,6 +6,8 @@ use super::params::GbkParams;
 
 /// Width of the dilatancy ramp of an open crack's flow, as a fraction of σt0 (see `Flow::OpenRamp`).
 pub const OPEN_RAMP: f64 = 0.05;
+/// Shift of the open-crack dilatancy ramp below σ = 0, as a fraction of its width (see `Flow::OpenRamp`).
+pub const OPEN_RAMP_SHIFT: f64 = 1e-12;
 
 /// Fraction of the tensile softening curve, at its end, rounded to a quadratic (see `GbkParams::tension`).
 pub const TENSION_END_ROUNDING: f64 = 1e-3;
@@ -48,11 +50,11 @@ impl Strength {
 pub(crate) enum Flow {
     /// model.md: γ = 1 for σ ≥ 0, the dilatant γ(σ, κ) for σ < 0.
     Dilatant,
-    /// γ ≡ 1 (associated).
-    Associated,
-    /// Tensile side of an open crack: `γ = min(1, σ/σ_ramp)` for σ ≥ 0 (0 below), with
-    /// `σ_ramp = OPEN_RAMP · σt0`: the dilatancy of the associated flow fades as σ → 0, so shearing an open
-    /// crack can lower σ to 0 but never into compression — a smooth flow, no corner at σ = 0.
+    /// Tensile side of an open crack: `γ = clamp((σ + σ_s)/σ_ramp, 0, 1)`, `σ_ramp = OPEN_RAMP · σt0`,
+    /// `σ_s = OPEN_RAMP_SHIFT · σ_ramp`: the dilatancy of the associated flow fades as σ → 0, so shearing an
+    /// open crack lowers σ at most to −σ_s (5e-14 σt0: round-off) and never into compression. The flow is
+    /// continuous (no corner at σ = 0, whose zero normal stiffness stalls Newton's method on a mesh) and keeps
+    /// a normal component at σ = 0, so a pure opening still returns to the shrinking apex.
     OpenRamp,
     /// γ ≡ 0: pure slip, no dilatancy (compressive side of a crack whose faces were apart).
     Slip,
@@ -86,8 +88,12 @@ impl GbkParams {
     /// κ (m) where the tensile curve's slope changes (its own kinks and the rounded end), increasing.
     pub fn tension_kinks(&self) -> Vec<f64> {
         let end = self.softening.end(self.sigma_t0, self.gf_i);
-        let mut k: Vec<f64> =
-            self.softening.kinks(self.sigma_t0, self.gf_i).into_iter().filter(|k| k.is_finite() && *k < end).collect();
+        let mut k: Vec<f64> = self
+            .softening
+            .kinks(self.sigma_t0, self.gf_i)
+            .into_iter()
+            .filter(|k| k.is_finite() && *k < end)
+            .collect();
         if end.is_finite() {
             k.push(end * (1.0 - TENSION_END_ROUNDING));
             k.push(self.tension_end());
@@ -179,15 +185,20 @@ impl GbkParams {
             dk: 0.0,
         };
         match flow {
-            Flow::Associated => return constant(1.0),
             Flow::OpenRamp => {
                 let ramp = OPEN_RAMP * self.sigma_t0;
-                return if sigma <= 0.0 {
+                let shift = OPEN_RAMP_SHIFT * ramp;
+                let x = sigma + shift;
+                return if x <= 0.0 {
                     constant(0.0)
-                } else if sigma >= ramp {
+                } else if x >= ramp {
                     constant(1.0)
                 } else {
-                    Gamma { g: sigma / ramp, ds: 1.0 / ramp, dk: 0.0 }
+                    Gamma {
+                        g: x / ramp,
+                        ds: 1.0 / ramp,
+                        dk: 0.0,
+                    }
                 };
             }
             Flow::Slip => return constant(0.0),
