@@ -17,7 +17,9 @@ use czfem::law::spec::CohesiveSpec;
 use czfem::mesh::Mesh;
 use czfem::model::{build_model, InterfaceLaw, Model};
 use czfem::run::lace;
-use czfem::solver::path::{run_path, Observer, PathOutcome, PathSettings, StepRecord, StepView};
+use czfem::solver::control::Constraint;
+use czfem::solver::newton::{NewtonSettings, State, System};
+use czfem::solver::path::{run_path, Observer, PathSettings, StepRecord, StepView};
 use nalgebra::{Matrix2, Vector2};
 use std::path::{Path, PathBuf};
 
@@ -252,7 +254,8 @@ pub struct FeStep {
 /// A finished FE run.
 pub struct FeRun {
     pub model: Model,
-    pub outcome: PathOutcome,
+    /// `"completed"` or why the run stopped.
+    pub status: String,
     pub steps: Vec<FeStep>,
     /// Total interface area (m²).
     pub area: f64,
@@ -261,6 +264,7 @@ pub struct FeRun {
 struct Recorder {
     right: Vec<usize>,
     steps: Vec<FeStep>,
+    messages: Vec<String>,
 }
 
 impl Observer for Recorder {
@@ -277,10 +281,13 @@ impl Observer for Recorder {
         });
         Ok(())
     }
+
+    fn message(&mut self, text: &str) {
+        self.messages.push(text.to_string());
+    }
 }
 
-/// Builds the model of `text` on `mesh` and runs it to the end; panics unless the run completed.
-pub fn run_fe(text: &str, mesh: &Mesh) -> FeRun {
+fn model_of(text: &str, mesh: &Mesh) -> (Case, Model, Vec<usize>) {
     let case = parse(text);
     let laced = lace(&case, mesh).unwrap_or_else(|e| panic!("{e}"));
     let model = build_model(&case, laced).unwrap_or_else(|e| panic!("{e}"));
@@ -298,9 +305,25 @@ pub fn run_fe(text: &str, mesh: &Mesh) -> FeRun {
         .collect();
     right.sort_unstable();
     right.dedup();
+    (case, model, right)
+}
+
+fn area_of(model: &Model) -> f64 {
+    model
+        .frames
+        .iter()
+        .map(|f| f.length * model.thickness)
+        .sum()
+}
+
+/// Builds the model of `text` on `mesh` and runs it with the path-following solver
+/// (`czfem::solver::path::run_path`, as `czfem run` does); panics unless the run completed.
+pub fn run_fe(text: &str, mesh: &Mesh) -> FeRun {
+    let (case, model, right) = model_of(text, mesh);
     let mut rec = Recorder {
         right,
         steps: Vec::new(),
+        messages: Vec::new(),
     };
     let settings = PathSettings {
         control: case.control.clone(),
@@ -309,18 +332,169 @@ pub fn run_fe(text: &str, mesh: &Mesh) -> FeRun {
     let outcome = run_path(&model, &settings, &mut rec).unwrap_or_else(|e| panic!("{e}"));
     assert!(
         outcome.completed,
-        "FE run did not complete: {}\n--- case ---\n{text}",
-        outcome.status
+        "FE run did not complete: {}\nsolver messages:\n{}\n--- case ---\n{text}",
+        outcome.status,
+        rec.messages.join("\n")
     );
-    let area = model
-        .frames
-        .iter()
-        .map(|f| f.length * model.thickness)
-        .sum();
+    let area = area_of(&model);
     FeRun {
         model,
-        outcome,
+        status: outcome.status,
         steps: rec.steps,
+        area,
+    }
+}
+
+/// Builds the model of `text` on `mesh` and steps it through the targets of `loading` with the bordered
+/// Newton solver of czfem (`System::iterate`, `Constraint::Linear` on the case's monitor or platen master),
+/// exactly one converged step per target (halved into substeps if a step fails). The energy ledger is kept
+/// as `run_path` keeps it. This sidesteps the automatic step-size control of `run_path`, which cannot yet
+/// be made to visit a dense list of targets one by one (see docs/verification.md).
+pub fn run_stepped(text: &str, mesh: &Mesh, loading: &Loading) -> FeRun {
+    let (case, model, right) = model_of(text, mesh);
+    let ctl = &case.control;
+    let n_if = model.mesh.interfaces.len();
+    let c: Vec<f64> = match loading {
+        Loading::Opening { .. } => {
+            let m = model
+                .monitor("opening")
+                .unwrap_or_else(|| panic!("no opening monitor"));
+            model.monitors[m].equation_vector(&model.dofs)
+        }
+        _ => {
+            let name = ctl.platen.clone().unwrap_or_default();
+            let p = model
+                .platen(&name)
+                .unwrap_or_else(|| panic!("no platen `{name}`"));
+            let m = model.platens[p]
+                .master
+                .unwrap_or_else(|| panic!("platen `{name}` is fixed"));
+            let mut c = vec![0.0; model.dofs.n_eq];
+            c[m as usize] = 1.0;
+            c
+        }
+    };
+    let load_platen = model.load_platen;
+    let force = load_platen.map_or(1.0, |p| model.platens[p].force);
+    let mut system = System::new(&model).unwrap_or_else(|e| panic!("{e}"));
+    let mut committed = vec![[GbkState::default(); 2]; n_if];
+    let mut state = State::zero(&model);
+    let f_ref = model.reference_load.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let settings = |peak: f64| NewtonSettings {
+        tolerance: ctl.tolerance,
+        force_floor: ctl.force_floor * peak,
+        max_iterations: ctl.max_iterations,
+    };
+    if model.constant_load.iter().any(|v| *v != 0.0) {
+        let start = state.clone();
+        let s0 = NewtonSettings {
+            force_floor: 1e-9 * f_ref,
+            ..settings(f_ref)
+        };
+        system
+            .iterate(&committed, &start, &mut state, &Constraint::Load { target: 0.0 }, &s0)
+            .unwrap_or_else(|e| panic!("initial equilibrium: {e}"));
+        for (q, p) in committed.iter_mut().zip(&state.points) {
+            *q = [p[0].response.state, p[1].response.state];
+        }
+    } else {
+        system
+            .evaluate(&committed, &mut state, false)
+            .unwrap_or_else(|e| panic!("{e}"));
+    }
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let mut steps = Vec::new();
+    let (mut work, mut dissipated, mut peak) = (0.0, 0.0, 0.0f64);
+    let mut record = |step: usize,
+                      system: &System,
+                      state: &State,
+                      iterations: usize,
+                      size: f64,
+                      work: f64,
+                      dissipated: f64| {
+        let mut f = [0.0; 2];
+        for &n in &right {
+            f[0] += system.f_full[2 * n];
+            f[1] += system.f_full[2 * n + 1];
+        }
+        let stored = state.energies.bulk + state.energies.interfaces;
+        let value = dot(&c, &state.a);
+        let denom = f64::max(work, stored + dissipated).max(f64::MIN_POSITIVE);
+        steps.push(FeStep {
+            record: StepRecord {
+                step,
+                lambda: state.lambda,
+                load_n: state.lambda * force.abs(),
+                control_mode: "displacement",
+                platen_disp_m: value * force.signum(),
+                monitor_m: value,
+                dissipated_j: dissipated,
+                external_work_j: work,
+                stored_j: stored,
+                iterations,
+                step_size: size,
+                cracked_interfaces: 0,
+                softening_interfaces: 0,
+                cracked_tension: 0,
+                cracked_shear: 0,
+                energy_imbalance_rel: (work - stored - dissipated) / denom,
+            },
+            points: state.points.iter().flatten().copied().collect(),
+            block_force: f,
+        });
+    };
+    record(0, &system, &state, 0, 0.0, 0.0, 0.0);
+    let mut u_prev = system.u_full.clone();
+    let mut f_prev = system.f_full.clone();
+    let mut step = 0;
+    for &target in loading.targets() {
+        let mut total = target - dot(&c, &state.a);
+        let mut pieces = 1usize;
+        let mut done = 0usize;
+        while done < pieces {
+            let d = total / pieces as f64;
+            let start = state.clone();
+            let mut trial = state.clone();
+            let s = settings(peak.max(f_ref * start.lambda.abs()));
+            match system.iterate(&committed, &start, &mut trial, &Constraint::Linear { c: &c, target: d }, &s) {
+                Ok(iterations) => {
+                    for (q, p) in committed.iter_mut().zip(&trial.points) {
+                        *q = [p[0].response.state, p[1].response.state];
+                    }
+                    dissipated += trial.energies.dissipation;
+                    work += f_prev
+                        .iter()
+                        .zip(&system.f_full)
+                        .zip(u_prev.iter().zip(&system.u_full))
+                        .map(|((f0, f1), (u0, u1))| 0.5 * (f0 + f1) * (u1 - u0))
+                        .sum::<f64>();
+                    u_prev.copy_from_slice(&system.u_full);
+                    f_prev.copy_from_slice(&system.f_full);
+                    state = trial;
+                    peak = peak.max(f_ref * state.lambda.abs());
+                    step += 1;
+                    done += 1;
+                    record(step, &system, &state, iterations, d.abs(), work, dissipated);
+                }
+                Err(e) => {
+                    assert!(
+                        pieces < 64,
+                        "step {} towards target {target:e} failed in 64 substeps: {e}\n--- case ---\n{text}",
+                        step + 1
+                    );
+                    // split what is left of this target into twice as many pieces
+                    pieces = 2 * (pieces - done);
+                    done = 0;
+                    total = target - dot(&c, &state.a);
+                }
+            }
+        }
+    }
+    let area = area_of(&model);
+    FeRun {
+        model,
+        status: "completed".into(),
+        steps,
         area,
     }
 }
@@ -336,7 +510,7 @@ pub fn target_steps(fe: &FeRun, loading: &Loading) -> Vec<usize> {
         else {
             panic!(
                 "target {t:e} (after step {from}) was never reached: the path skipped it (status {})",
-                fe.outcome.status
+                fe.status
             );
         };
         out.push(i);
@@ -438,13 +612,17 @@ pub fn close(a: f64, b: f64, scale: f64) -> bool {
     (a - b).abs() <= REL * b.abs().max(1e-3 * scale)
 }
 
-/// The law-point driver along the FE's own jumps (one substep per FE step).
+/// The law-point driver along the FE's own jumps (one substep per FE step), aligned with `fe`: a step 0
+/// that is not the virgin state (a held normal stress applied first) is reached in one elastic step.
 pub fn replay(p: &GbkParams, fe: &[Uniform]) -> Vec<PathPoint> {
-    let t: Vec<PathTarget> = fe[1..]
+    let virgin = fe.first().is_none_or(|u| u.jump == Vector2::zeros());
+    let from = usize::from(virgin);
+    let t: Vec<PathTarget> = fe[from..]
         .iter()
         .map(|u| PathTarget::new(Control::Jump(u.jump.x), Control::Jump(u.jump.y), 1))
         .collect();
-    run_law_path(p, &t).unwrap_or_else(|e| panic!("{e}"))
+    let pts = run_law_path(p, &t).unwrap_or_else(|e| panic!("{e}"));
+    pts[1 - from..].to_vec()
 }
 
 /// Asserts that the FE tractions, κ, plastic jumps and dissipation equal the law-point points step by step.
@@ -521,13 +699,14 @@ pub fn softening_grid(f: impl Fn(f64) -> f64, end: f64, e: f64) -> Vec<f64> {
     v
 }
 
-/// κ at which the cohesion law has ended (as [`tension_end`]).
+/// κ at which the cohesion law has ended (as [`tension_end`]; e^{-18} c0 for the exponential, so that the
+/// residual is reached to 1e-7 c0).
 pub fn cohesion_end(p: &GbkParams) -> f64 {
     let e = p.softening().end(p.c0(), p.gf_ii());
     if e.is_finite() {
         e * (1.0 - 1e-7)
     } else {
-        14.0 * p.gf_ii() / p.c0()
+        18.0 * p.gf_ii() / p.c0()
     }
 }
 
