@@ -12,6 +12,7 @@ pub mod assembly;
 pub mod case;
 pub mod element;
 pub mod law;
+pub mod law_path_cli;
 pub mod linsolve;
 pub mod mesh;
 pub mod model;
