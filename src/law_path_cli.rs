@@ -117,7 +117,11 @@ pub fn law_path(
     write_path_csv(out_csv, &points)?;
     let figure = out_csv.with_extension("png");
     let mut plot = PlotSpec::new(
-        format!("{} — cohesive law `{name}` along {}", case.name(), file_name(path_csv)),
+        format!(
+            "{} — cohesive law `{name}` along {}",
+            case.name(),
+            file_name(path_csv)
+        ),
         "jump (µm)",
         "traction (MPa)",
     );
@@ -149,7 +153,10 @@ pub fn law_path(
         ks,
         points: points.len(),
         peak_sigma: points.iter().map(|q| q.traction.x).fold(0.0, f64::max),
-        peak_tau: points.iter().map(|q| q.traction.y.abs()).fold(0.0, f64::max),
+        peak_tau: points
+            .iter()
+            .map(|q| q.traction.y.abs())
+            .fold(0.0, f64::max),
         dissipated: last.dissipated,
         work: last.work,
         kappa: last.state.kappa,
@@ -158,8 +165,10 @@ pub fn law_path(
 }
 
 fn file_name(p: &Path) -> String {
-    p.file_name()
-        .map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned())
+    p.file_name().map_or_else(
+        || p.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
 }
 
 #[cfg(test)]
@@ -204,7 +213,11 @@ a = "rock"
         assert!((s.peak_sigma - 2e6).abs() < 1e-6 * 2e6, "{}", s.peak_sigma);
         assert_eq!(s.peak_tau, 0.0);
         assert!((s.work - 20.0).abs() < 1e-3 * 20.0, "{}", s.work);
-        assert!((s.dissipated - 20.0).abs() < 1e-2 * 20.0, "{}", s.dissipated);
+        assert!(
+            (s.dissipated - 20.0).abs() < 1e-2 * 20.0,
+            "{}",
+            s.dissipated
+        );
         let text = std::fs::read_to_string(&out).unwrap();
         assert_eq!(text.lines().count(), 4003);
         let png = std::fs::read(&s.figure).unwrap();
@@ -221,15 +234,25 @@ a = "rock"
         // held σ = −2 MPa, then the slip of the elastic limit τ/k_s (k_s = 1e14 Pa/m at h = 1 mm), then on
         std::fs::write(
             &input,
-            format!("sigma,u_s,substeps\n-2e6,0,4\n-2e6,{:e},1\n-2e6,1e-4,200\n", peak / 1e14),
+            format!(
+                "sigma,u_s,substeps\n-2e6,0,4\n-2e6,{:e},1\n-2e6,1e-4,200\n",
+                peak / 1e14
+            ),
         )
         .unwrap();
         let out = dir.path().join("o.csv");
         let c = case(CASE);
         let a = law_path(&c, Some("rock"), 1e-3, &input, &out).unwrap();
         let b = law_path(&c, Some("rock"), 2e-3, &input, &out).unwrap();
-        assert!((a.kn / b.kn - 2.0).abs() < 1e-12, "α stiffness scales with 1/h");
-        assert!((a.peak_tau - peak).abs() < 1e-9 * peak, "{} vs {peak}", a.peak_tau);
+        assert!(
+            (a.kn / b.kn - 2.0).abs() < 1e-12,
+            "α stiffness scales with 1/h"
+        );
+        assert!(
+            (a.peak_tau - peak).abs() < 1e-9 * peak,
+            "{} vs {peak}",
+            a.peak_tau
+        );
         assert!(a.kappa > 0.0 && a.dissipated > 0.0);
     }
 
@@ -243,7 +266,10 @@ a = "rock"
         let e = law_path(&c, Some("granite"), 1e-3, &input, &out).unwrap_err();
         assert!(format!("{e:#}").contains("no material `granite`"), "{e:#}");
         let e = law_path(&c, Some("steel"), 1e-3, &input, &out).unwrap_err();
-        assert!(format!("{e:#}").contains("no [materials.steel.cohesive]"), "{e:#}");
+        assert!(
+            format!("{e:#}").contains("no [materials.steel.cohesive]"),
+            "{e:#}"
+        );
         let e = law_path(&c, None, 0.0, &input, &out).unwrap_err();
         assert!(format!("{e:#}").contains("interface length"), "{e:#}");
         let two = CASE.replace(
@@ -254,7 +280,10 @@ a = "rock"
         let e = law_path(&c2, None, 1e-3, &input, &out).unwrap_err();
         assert!(format!("{e:#}").contains("several materials"), "{e:#}");
         let e = law_path(&c2, Some("steel"), 1e-3, &input, &out).unwrap_err();
-        assert!(format!("{e:#}").contains("law-path needs law = \"gbk\""), "{e:#}");
+        assert!(
+            format!("{e:#}").contains("law-path needs law = \"gbk\""),
+            "{e:#}"
+        );
         let e = law_path(&c, None, 1e-3, &dir.path().join("missing.csv"), &out).unwrap_err();
         assert!(format!("{e:#}").contains("missing.csv"), "{e:#}");
         std::fs::write(&input, "u_n,u_x\n1,2\n").unwrap();

@@ -63,7 +63,12 @@ fn every_taught_case_runs_and_hits_its_closed_form() {
         };
         let r = run(&case, &options).unwrap_or_else(|e| panic!("{stem}: {e}"));
         assert_eq!(r.summary.status, "completed", "{stem}");
-        for f in ["path.csv", "summary.json", "result.pvd", "load_displacement.png"] {
+        for f in [
+            "path.csv",
+            "summary.json",
+            "result.pvd",
+            "load_displacement.png",
+        ] {
             assert!(r.out_dir.join(f).is_file(), "{stem}: no {f}");
         }
         let p: GbkParams = match r.model.laws.first() {
@@ -80,7 +85,10 @@ fn every_taught_case_runs_and_hits_its_closed_form() {
             .and_then(|t| t.first())
             .copied()
             .unwrap_or(f64::NAN);
-        let sign = r.model.load_platen.map_or(1.0, |i| r.model.platens[i].force.signum());
+        let sign = r
+            .model
+            .load_platen
+            .map_or(1.0, |i| r.model.platens[i].force.signum());
         let value = |row: &std::collections::HashMap<String, f64>| {
             if case.control.monitor.is_some() {
                 row.get("monitor_m").copied().unwrap_or(f64::NAN)
@@ -111,10 +119,7 @@ fn every_taught_case_runs_and_hits_its_closed_form() {
                 .unwrap_or_else(|e| panic!("{e}"));
             let th = d[1].atan2(d[0]);
             let th_t = (p.ks() * th.sin()).atan2(p.kn() * th.cos());
-            let t = inclined_traction(
-                inclined_peak(&p, th_t, true).unwrap_or(f64::NAN),
-                th_t,
-            );
+            let t = inclined_traction(inclined_peak(&p, th_t, true).unwrap_or(f64::NAN), th_t);
             (t.x * d[0] + t.y * d[1]) * area
         } else {
             let n = r.model.frames[0].normal;
@@ -135,7 +140,10 @@ fn every_taught_case_runs_and_hits_its_closed_form() {
             );
         }
         if stem == "mode_i" {
-            assert!(rel(r.summary.external_work_J, p.gf_i() * area) < 1e-3, "{stem}");
+            assert!(
+                rel(r.summary.external_work_J, p.gf_i() * area) < 1e-3,
+                "{stem}"
+            );
         }
         println!(
             "{stem}: {} steps, load at the elastic limit {first:.6e} N (closed form {expected:.6e})",

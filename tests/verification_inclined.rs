@@ -60,7 +60,8 @@ fn inclined_interface_under_uniaxial_tension_and_compression() {
                     // the normal of the laced interface is ±(cos θ, sin θ)
                     let n = fe.model.frames[0].normal;
                     assert!(
-                        (n[0].abs() - th.cos()).abs() < 1e-12 && (n[1].abs() - th.sin()).abs() < 1e-12,
+                        (n[0].abs() - th.cos()).abs() < 1e-12
+                            && (n[1].abs() - th.sin()).abs() < 1e-12,
                         "{tag}: normal {n:?}"
                     );
                     // the uniaxial stress p = F_x / (L cos θ) for the interface length L (thickness 1)
@@ -76,7 +77,11 @@ fn inclined_interface_under_uniaxial_tension_and_compression() {
                         // no peak: elastic all the way to 20 c0 of compression, nothing dissipated
                         assert!(u.iter().all(|q| q.regime == Regime::Elastic), "{tag}");
                         let last = u.len() - 1;
-                        assert!(close(stress(last), -20.0 * p.c0(), p.c0()), "{tag}: {}", stress(last));
+                        assert!(
+                            close(stress(last), -20.0 * p.c0(), p.c0()),
+                            "{tag}: {}",
+                            stress(last)
+                        );
                         assert!(gbk_yield(&p, u[last].traction, 0.0) < 0.0, "{tag}");
                         assert_eq!(fe.steps[last].record.dissipated_j, 0.0, "{tag}");
                         println!("{tag}: no peak, elastic to {:.3e} Pa", stress(last));
@@ -84,7 +89,11 @@ fn inclined_interface_under_uniaxial_tension_and_compression() {
                     };
                     let t_pk = inclined_traction(pk, th);
                     assert_eq!(u[1].regime, Regime::Elastic, "{tag}");
-                    assert!(close(stress(1), pk, p.c0()), "{tag}: peak {} vs {pk}", stress(1));
+                    assert!(
+                        close(stress(1), pk, p.c0()),
+                        "{tag}: peak {} vs {pk}",
+                        stress(1)
+                    );
                     assert!(
                         close(u[1].traction.x, t_pk.x, p.c0())
                             && close(u[1].traction.y.abs(), t_pk.y.abs(), p.c0()),

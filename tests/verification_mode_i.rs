@@ -70,7 +70,11 @@ fn mode_i_peak_envelope_and_work_for_1_2_4_elements() {
             // the envelope σ = σt_e(κ), no shear
             for q in &u[2..] {
                 assert!(
-                    close(q.traction.x, p.effective_tensile_strength(q.state.kappa), p.c0()),
+                    close(
+                        q.traction.x,
+                        p.effective_tensile_strength(q.state.kappa),
+                        p.c0()
+                    ),
                     "{tag}: off the envelope at step {}",
                     q.record_step
                 );
@@ -79,7 +83,9 @@ fn mode_i_peak_envelope_and_work_for_1_2_4_elements() {
             // the law-point driver on the same path
             let law = replay(&p, &u);
             assert_matches_law(&tag, &p, &u, &law);
-            let last_law = law.last().unwrap_or_else(|| panic!("{tag}: empty law path"));
+            let last_law = law
+                .last()
+                .unwrap_or_else(|| panic!("{tag}: empty law path"));
             let rec = &fe.steps.last().unwrap_or_else(|| panic!("empty")).record;
             assert!(
                 close(rec.dissipated_j, last_law.dissipated * fe.area, w_ref),
@@ -109,7 +115,11 @@ fn mode_i_peak_envelope_and_work_for_1_2_4_elements() {
                     w_ref * area
                 );
             }
-            assert!(rec.stored_j < 1e-5 * w_ref, "{tag}: stored {}", rec.stored_j);
+            assert!(
+                rec.stored_j < 1e-5 * w_ref,
+                "{tag}: stored {}",
+                rec.stored_j
+            );
             // independent of the number of interface elements
             match &reference {
                 None => reference = Some(u.clone()),
@@ -168,9 +178,13 @@ fn cycle(name: &str, spec: &CohesiveSpec, meshes: &[czfem::mesh::Mesh]) {
     let loading = Loading::Opening { targets };
     for mesh in meshes {
         let fe = run_fe(&case_text(spec, &loading), mesh);
-        let tag = format!("{name}, beta = {beta}, {} interface elements", fe.interfaces());
+        let tag = format!(
+            "{name}, beta = {beta}, {} interface elements",
+            fe.interfaces()
+        );
         let at = target_steps(&fe, &loading);
-        let (i_star, i_zero, i_contact, i_back) = (at[t_star], at[t_zero], at[t_contact], at[t_back]);
+        let (i_star, i_zero, i_contact, i_back) =
+            (at[t_star], at[t_zero], at[t_contact], at[t_back]);
         let u = fe.uniform();
         assert_matches_law(&tag, &p, &u, &replay(&p, &u));
         assert!(close(u[i_star].traction.x, s_star, p.c0()), "{tag}: σ*");
@@ -202,15 +216,30 @@ fn cycle(name: &str, spec: &CohesiveSpec, meshes: &[czfem::mesh::Mesh]) {
         );
         // reloading: elastic up to u*, no regained strength, back on the envelope beyond
         for q in &u[i_contact + 1..=i_back] {
-            assert_eq!(q.regime, Regime::Elastic, "{tag}: reloading step {}", q.record_step);
-            assert!(q.traction.x <= s_star * (1.0 + REL), "{tag}: regained strength");
+            assert_eq!(
+                q.regime,
+                Regime::Elastic,
+                "{tag}: reloading step {}",
+                q.record_step
+            );
+            assert!(
+                q.traction.x <= s_star * (1.0 + REL),
+                "{tag}: regained strength"
+            );
         }
-        assert!(close(u[i_back].traction.x, s_star, p.c0()), "{tag}: back at σ*");
+        assert!(
+            close(u[i_back].traction.x, s_star, p.c0()),
+            "{tag}: back at σ*"
+        );
         for q in &u[i_back + 1..] {
             assert!(q.regime != Regime::Elastic, "{tag}: no yield beyond u*");
             assert!(q.traction.x < s_star, "{tag}");
             assert!(
-                close(q.traction.x, p.effective_tensile_strength(q.state.kappa), p.c0()),
+                close(
+                    q.traction.x,
+                    p.effective_tensile_strength(q.state.kappa),
+                    p.c0()
+                ),
                 "{tag}: off the envelope"
             );
         }

@@ -21,7 +21,11 @@ fn slip_targets(p: &GbkParams, sn: f64) -> (Vec<f64>, f64) {
     let tp = held_normal_peak(p, sn);
     let end = cohesion_end(p);
     let mut t = vec![tp / p.ks()];
-    let grid = softening_grid(|k| held_normal_envelope(p, sn, k), 0.999 * end, 8e-6 * p.gf_ii());
+    let grid = softening_grid(
+        |k| held_normal_envelope(p, sn, k),
+        0.999 * end,
+        8e-6 * p.gf_ii(),
+    );
     for &k in &grid {
         t.push(mode_ii_work(p, sn, k).u_s);
     }
@@ -75,7 +79,11 @@ fn shear_at_held_normal_stress_for_1_2_4_elements() {
                 let u = fe.uniform();
                 // the normal stress is held at every step
                 for q in &u {
-                    assert!(close(q.traction.x, sn, p.c0()), "{tag}: σ = {}", q.traction.x);
+                    assert!(
+                        close(q.traction.x, sn, p.c0()),
+                        "{tag}: σ = {}",
+                        q.traction.x
+                    );
                 }
                 // the peak
                 let pk = u[1];
@@ -91,7 +99,10 @@ fn shear_at_held_normal_stress_for_1_2_4_elements() {
                 );
                 let tmax = u.iter().map(|q| q.traction.y.abs()).fold(0.0, f64::max);
                 assert!(tmax <= tp * (1.0 + REL), "{tag}: overshoot {tmax}");
-                assert!(u[2].regime != Regime::Elastic, "{tag}: softens after the peak");
+                assert!(
+                    u[2].regime != Regime::Elastic,
+                    "{tag}: softens after the peak"
+                );
                 // the envelope τ(κ) at held σ_N
                 for q in &u[2..] {
                     let env = held_normal_envelope(&p, sn, q.state.kappa);
@@ -208,7 +219,10 @@ fn proportional_jump_paths_for_1_2_4_elements() {
             let mut reference: Option<Vec<Uniform>> = None;
             for mesh in &meshes {
                 let fe = run_stepped(&case_text(&spec, &loading), mesh, &loading);
-                let tag = format!("{name}, theta = {deg}°, {} interface elements", fe.interfaces());
+                let tag = format!(
+                    "{name}, theta = {deg}°, {} interface elements",
+                    fe.interfaces()
+                );
                 let at = target_steps(&fe, &loading);
                 assert_eq!(at[0], 1, "{tag}");
                 let u = fe.uniform();
@@ -237,7 +251,10 @@ fn proportional_jump_paths_for_1_2_4_elements() {
                 let d = Vector2::new(th.cos(), th.sin());
                 let t_d = pk.traction.x * d.x + pk.traction.y.abs() * d.y;
                 assert!(close(f_peak, t_d * fe.area, p.c0()), "{tag}: platen force");
-                assert!(u[2].regime != Regime::Elastic, "{tag}: softens after the peak");
+                assert!(
+                    u[2].regime != Regime::Elastic,
+                    "{tag}: softens after the peak"
+                );
                 for q in &u[2..] {
                     assert!(
                         gbk_yield(&p, q.traction, q.state.kappa).abs() <= 1e-9 * p.c0(),

@@ -379,7 +379,12 @@ pub fn run_stepped(text: &str, mesh: &Mesh, loading: &Loading) -> FeRun {
     let mut system = System::new(&model).unwrap_or_else(|e| panic!("{e}"));
     let mut committed = vec![[GbkState::default(); 2]; n_if];
     let mut state = State::zero(&model);
-    let f_ref = model.reference_load.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let f_ref = model
+        .reference_load
+        .iter()
+        .map(|v| v * v)
+        .sum::<f64>()
+        .sqrt();
     let settings = |peak: f64| NewtonSettings {
         tolerance: ctl.tolerance,
         force_floor: ctl.force_floor * peak,
@@ -392,7 +397,13 @@ pub fn run_stepped(text: &str, mesh: &Mesh, loading: &Loading) -> FeRun {
             ..settings(f_ref)
         };
         system
-            .iterate(&committed, &start, &mut state, &Constraint::Load { target: 0.0 }, &s0)
+            .iterate(
+                &committed,
+                &start,
+                &mut state,
+                &Constraint::Load { target: 0.0 },
+                &s0,
+            )
             .unwrap_or_else(|e| panic!("initial equilibrium: {e}"));
         for (q, p) in committed.iter_mut().zip(&state.points) {
             *q = [p[0].response.state, p[1].response.state];
@@ -456,7 +467,13 @@ pub fn run_stepped(text: &str, mesh: &Mesh, loading: &Loading) -> FeRun {
             let start = state.clone();
             let mut trial = state.clone();
             let s = settings(peak.max(f_ref * start.lambda.abs()));
-            match system.iterate(&committed, &start, &mut trial, &Constraint::Linear { c: &c, target: d }, &s) {
+            match system.iterate(
+                &committed,
+                &start,
+                &mut trial,
+                &Constraint::Linear { c: &c, target: d },
+                &s,
+            ) {
                 Ok(iterations) => {
                     for (q, p) in committed.iter_mut().zip(&trial.points) {
                         *q = [p[0].response.state, p[1].response.state];
