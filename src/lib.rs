@@ -14,6 +14,7 @@ pub mod case;
 pub mod cracks;
 pub mod element;
 pub mod law;
+pub mod law_path_cli;
 pub mod linsolve;
 pub mod mesh;
 pub mod model;
