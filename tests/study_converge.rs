@@ -1,0 +1,339 @@
+//! `czfem::study::converge` on a small case: the bar of `meshes/bar.geo` in tension with a cohesive crack
+//! across its mid-length (GBK, linear softening), remeshed by gmsh (must be on PATH).
+//!
+//! Closed form: the stress is uniform, so every crack point reaches σt0 together and the peak load is
+//! σt0·H·t = 1e6 × 0.02 × 0.01 = 200 N at every size. Checked: the rows (one per size and seed, ordered),
+//! the CSV (header, values equal the rows and each run's own summary.json), the run folders, failure rows
+//! (a size refused by the snap-back guard, a case that fails at every size), the figure, parallel workers
+//! giving the same rows, and the refusal of unusable study parameters.
+
+use czfem::case::Case;
+use czfem::study::{converge, StudyError, StudyRow, CSV_HEADER};
+use std::path::{Path, PathBuf};
+
+const PEAK_N: f64 = 200.0;
+
+fn require_gmsh() {
+    if let Err(e) = czfem::mesh::gmsh_version() {
+        panic!(
+            "these tests need the gmsh command on PATH (Debian/Ubuntu: apt-get install gmsh; or \
+             pip install gmsh): {e}"
+        );
+    }
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The bar case with the interface `stiffness` (TOML inline table) and an extra support `extra` (TOML, may be
+/// empty). Displacement control lands on `peak_at`, the end displacement at the peak (m), then goes on in
+/// steps of 10 µm to 1 mm (full separation at 0.8 mm of opening) unless the load falls below 5 % of the peak
+/// first.
+fn bar_case(dir: &Path, stiffness: &str, peak_at: f64, extra: &str) -> Case {
+    let geo = root().join("meshes/bar.geo");
+    let targets: Vec<String> = std::iter::once(peak_at)
+        .chain(
+            (1..=100)
+                .map(|k| k as f64 * 1e-5)
+                .filter(|&u| u > peak_at + 1e-6),
+        )
+        .map(|u| format!("{u:e}"))
+        .collect();
+    let targets = targets.join(", ");
+    let text = format!(
+        r#"
+name = "bar_study"
+[mesh]
+file = "{geo}"
+[analysis]
+type = "plane_stress"
+thickness = 0.01
+[materials.rock]
+young = 1e9
+poisson = 0.25
+[materials.rock.cohesive]
+sigma_t0 = 1e6
+c0 = 3e6
+phi_deg = 30
+GfI = 400
+GfII = 40000
+softening = "linear"
+stiffness = {stiffness}
+[regions]
+left_part = "rock"
+right_part = "rock"
+[interfaces]
+insert = {{ curves = ["crack"] }}
+[[supports]]
+group = "left_end"
+x = 0.0
+[[supports]]
+group = "origin"
+y = 0.0
+{extra}
+[[platens]]
+name = "pull"
+group = "right_end"
+direction = "x"
+force = 1.0
+[control]
+mode = "displacement"
+platen = "pull"
+initial_increment = 2e-5
+targets = [{targets}]
+optimal_iterations = 2
+tolerance = 1e-9
+[stop]
+load_fraction = 0.05
+max_steps = 500
+[output]
+figures = false
+"#,
+        geo = geo.display()
+    );
+    let path = dir.join("bar_study.toml");
+    std::fs::write(&path, &text).expect("write case");
+    Case::parse(&text, &path).expect("case")
+}
+
+/// `convergence.csv` as header + rows of fields (RFC 4180 quotes understood).
+fn read_csv(path: &Path) -> (String, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).expect("convergence.csv");
+    let mut lines = text.lines();
+    let header = lines.next().expect("header").to_string();
+    let rows = lines
+        .map(|l| {
+            let mut fields = vec![String::new()];
+            let mut quoted = false;
+            let mut chars = l.chars().peekable();
+            while let Some(c) = chars.next() {
+                match (c, quoted) {
+                    ('"', true) if chars.peek() == Some(&'"') => {
+                        chars.next();
+                        fields.last_mut().expect("field").push('"');
+                    }
+                    ('"', _) => quoted = !quoted,
+                    (',', false) => fields.push(String::new()),
+                    _ => fields.last_mut().expect("field").push(c),
+                }
+            }
+            fields
+        })
+        .collect();
+    (header, rows)
+}
+
+fn num(field: &str) -> Option<f64> {
+    if field.is_empty() {
+        None
+    } else {
+        Some(field.parse().expect("number"))
+    }
+}
+
+/// The CSV row says what the study row says.
+fn check_csv_row(fields: &[String], row: &StudyRow) {
+    assert_eq!(fields.len(), CSV_HEADER.split(',').count());
+    let close = |a: Option<f64>, b: Option<f64>| match (a, b) {
+        (Some(a), Some(b)) => (a - b).abs() <= 1e-11 * b.abs().max(1e-300),
+        (None, None) => true,
+        _ => false,
+    };
+    assert!(close(num(&fields[0]), Some(row.size)));
+    assert_eq!(fields[1], row.seed.to_string());
+    assert_eq!(num(&fields[2]), row.triangles.map(|v| v as f64));
+    assert_eq!(num(&fields[3]), row.interfaces.map(|v| v as f64));
+    assert_eq!(num(&fields[4]), row.dofs.map(|v| v as f64));
+    assert!(close(num(&fields[5]), row.peak_load_n), "{fields:?}");
+    assert!(close(num(&fields[6]), row.strength_pa));
+    assert!(close(num(&fields[7]), row.dissipated_j));
+    assert_eq!(num(&fields[8]), row.steps.map(|v| v as f64));
+    assert_eq!(num(&fields[9]), row.newton_iterations.map(|v| v as f64));
+    assert!((num(&fields[10]).expect("wall") - row.wall_s).abs() < 1e-3);
+    assert_eq!(fields[11], row.status);
+    assert!(close(num(&fields[12]), row.final_load_n));
+    assert_eq!(num(&fields[13]), row.cutbacks.map(|v| v as f64));
+    assert_eq!(fields[14], row.run_dir.display().to_string());
+}
+
+fn decode(path: &Path) -> image::RgbImage {
+    let bytes = std::fs::read(path).expect("png");
+    image::load_from_memory_with_format(&bytes, image::ImageFormat::Png)
+        .expect("decodes")
+        .to_rgb8()
+}
+
+/// Fraction of non-white pixels.
+fn ink(img: &image::RgbImage) -> f64 {
+    let dark = img.pixels().filter(|p| p.0 != [255, 255, 255]).count();
+    dark as f64 / (img.width() * img.height()) as f64
+}
+
+#[test]
+fn every_run_is_a_row_of_the_csv_and_the_figure() {
+    require_gmsh();
+    let dir = tempfile::tempdir().expect("tempdir");
+    // k_n = 1e13 Pa/m at every size: the peak is at 1e6 × (0.2/1e9 + 1e-13) m.
+    let case = bar_case(
+        dir.path(),
+        "{ kn = 1e13, ks = 1e13 }",
+        1e6 * (0.2 / 1e9 + 1e-13),
+        "",
+    );
+    let out = dir.path().join("study");
+    let rows = converge(&case, &[0.005, 0.01], 2, 1, &out).expect("study");
+    // Ordered by decreasing size, then seed.
+    let order: Vec<(f64, u64)> = rows.iter().map(|r| (r.size, r.seed)).collect();
+    assert_eq!(order, vec![(0.01, 1), (0.01, 2), (0.005, 1), (0.005, 2)]);
+    for r in &rows {
+        assert_eq!(r.status, "completed", "{r:?}");
+        let peak = r.peak_load_n.expect("peak");
+        assert!(
+            (peak / PEAK_N - 1.0).abs() < 1e-6,
+            "peak {peak} N at h = {}",
+            r.size
+        );
+        assert!(r.past_peak() && r.completed());
+        assert_eq!(r.strength_pa, None, "no [report] test: no strength");
+        // The crack is H = 0.02 m high: 2 interfaces at h = 10 mm, 4 at 5 mm; 2 × 10 × 2 cells per half.
+        let (tris, ifaces) = if r.size == 0.01 { (80, 2) } else { (320, 4) };
+        assert_eq!((r.triangles, r.interfaces), (Some(tris), Some(ifaces)));
+        // Structured mesh: the seed changes nothing.
+        let twin = rows
+            .iter()
+            .find(|o| o.size == r.size && o.seed != r.seed)
+            .expect("other seed");
+        assert_eq!(r.peak_load_n, twin.peak_load_n);
+        // The run's own outputs.
+        assert!(r.run_dir.starts_with(out.join("runs")));
+        let summary: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(r.run_dir.join("summary.json")).expect("summary.json"),
+        )
+        .expect("json");
+        assert_eq!(summary["peak_load_N"].as_f64(), r.peak_load_n);
+        assert_eq!(summary["dissipated_J"].as_f64(), r.dissipated_j);
+        assert_eq!(summary["triangles"].as_u64(), r.triangles.map(|v| v as u64));
+        assert!(r.run_dir.join("path.csv").is_file());
+        // Dissipated energy: most of GfI·H·t = 0.08 J once the load is below 5 %, and the energy balance
+        // W − stored to the ledger's first-order step error (10 µm of 800 µm per step).
+        let d = r.dissipated_j.expect("dissipated");
+        let balance = summary["external_work_J"].as_f64().expect("W")
+            - summary["stored_J"].as_f64().expect("stored");
+        assert!(d > 0.9 * 0.08 && d < 0.08, "dissipated {d} J");
+        assert!(
+            (d / balance - 1.0).abs() < 0.03,
+            "dissipated {d} J, balance {balance} J"
+        );
+    }
+    let (header, fields) = read_csv(&out.join("convergence.csv"));
+    assert_eq!(header, CSV_HEADER);
+    assert_eq!(fields.len(), rows.len());
+    for (f, r) in fields.iter().zip(&rows) {
+        check_csv_row(f, r);
+    }
+    let png = decode(&out.join("convergence.png"));
+    assert_eq!(png.dimensions(), (1200, 800));
+    assert!(ink(&png) > 0.01, "figure has content");
+
+    // Two workers: the same rows in the same order (times and folders aside).
+    let out2 = dir.path().join("study2");
+    let rows2 = converge(&case, &[0.01, 0.005], 2, 2, &out2).expect("study");
+    assert_eq!(rows2.len(), rows.len());
+    for (a, b) in rows.iter().zip(&rows2) {
+        let strip = |r: &StudyRow| StudyRow {
+            wall_s: 0.0,
+            run_dir: PathBuf::new(),
+            ..r.clone()
+        };
+        assert_eq!(strip(a), strip(b));
+    }
+}
+
+#[test]
+fn failed_runs_are_rows_with_their_reason() {
+    require_gmsh();
+    let dir = tempfile::tempdir().expect("tempdir");
+    // α = 0.01: k_n = αE/h = 1e9 Pa/m at h = 10 mm is below the snap-back guard 1.15 σt0²/(2 GfI) =
+    // 1.44e9 Pa/m, so that size is refused; at 5 mm k_n = 2e9 Pa/m passes.
+    let case = bar_case(
+        dir.path(),
+        "{ alpha = 0.01 }",
+        1e6 * (0.2 / 1e9 + 1.0 / 2e9),
+        "",
+    );
+    let out = dir.path().join("mixed");
+    let rows = converge(&case, &[0.01, 0.005], 1, 1, &out).expect("a failed run is not fatal");
+    assert_eq!(rows.len(), 2);
+    let (coarse, fine) = (&rows[0], &rows[1]);
+    println!("h = {} m: {}", coarse.size, coarse.status);
+    assert!(coarse.status.starts_with("failed: "), "{}", coarse.status);
+    assert!(
+        coarse.status.contains("kn") || coarse.status.contains("snap"),
+        "the reason is given: {}",
+        coarse.status
+    );
+    assert_eq!(coarse.peak_load_n, None);
+    assert!(!coarse.status.contains('\n'));
+    assert_eq!(fine.status, "completed");
+    assert!((fine.peak_load_n.expect("peak") / PEAK_N - 1.0).abs() < 1e-6);
+    let (_, fields) = read_csv(&out.join("convergence.csv"));
+    assert_eq!(fields.len(), 2);
+    check_csv_row(&fields[0], coarse);
+    check_csv_row(&fields[1], fine);
+    assert!(fields[0][5].is_empty(), "no peak load for the failed run");
+    assert!(ink(&decode(&out.join("convergence.png"))) > 0.01);
+
+    // A case that fails at every size: every row says why, no figure (a stale one is removed).
+    let broken = bar_case(
+        dir.path(),
+        "{ alpha = 50 }",
+        2e-4,
+        "[[supports]]\ngroup = \"nowhere\"\ny = 0.0\n",
+    );
+    let out = dir.path().join("broken");
+    std::fs::create_dir_all(&out).expect("dir");
+    std::fs::write(out.join("convergence.png"), b"stale").expect("stale figure");
+    let rows = converge(&broken, &[0.01, 0.005], 2, 2, &out).expect("not fatal");
+    assert_eq!(rows.len(), 4);
+    for r in &rows {
+        assert!(
+            r.status.starts_with("failed: ") && r.status.contains("nowhere"),
+            "{}",
+            r.status
+        );
+        assert_eq!(r.steps, None);
+    }
+    let (_, fields) = read_csv(&out.join("convergence.csv"));
+    assert_eq!(fields.len(), 4);
+    for (f, r) in fields.iter().zip(&rows) {
+        check_csv_row(f, r);
+    }
+    assert!(!out.join("convergence.png").exists());
+}
+
+#[test]
+fn unusable_study_parameters_are_refused() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let case = bar_case(dir.path(), "{ alpha = 50 }", 2e-4, "");
+    let out = dir.path().join("x");
+    for (sizes, seeds, jobs, word) in [
+        (vec![], 1, 1, "sizes"),
+        (vec![0.01, -0.01], 1, 1, "sizes"),
+        (vec![0.01, 0.01], 1, 1, "sizes"),
+        (vec![f64::NAN], 1, 1, "sizes"),
+        (vec![0.01], 0, 1, "seeds"),
+        (vec![0.01], 1, 0, "jobs"),
+    ] {
+        let e = converge(&case, &sizes, seeds, jobs, &out).expect_err("refused");
+        assert!(matches!(e, StudyError::Invalid { .. }), "{e}");
+        assert!(e.to_string().contains(word), "{e}");
+    }
+    // A .msh case without a .geo beside it cannot be remeshed.
+    let text = std::fs::read_to_string(root().join("cases/tpb_fenicsx.toml")).expect("case");
+    let tpb = Case::parse(&text, &root().join("cases/tpb_fenicsx.toml")).expect("case");
+    let e = converge(&tpb, &[0.01], 1, 1, &out).expect_err("no .geo");
+    assert!(matches!(e, StudyError::Case { .. }), "{e}");
+    assert!(e.to_string().contains("tpb_h2p5.geo"), "{e}");
+    assert!(!out.exists(), "nothing written");
+}
