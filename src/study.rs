@@ -30,7 +30,7 @@ use std::time::Instant;
 /// The header row of `convergence.csv`.
 pub const CSV_HEADER: &str =
     "size_m,seed,triangles,interfaces,dofs,peak_load_N,strength_Pa,dissipated_J,\
-steps,newton_iterations,wall_s,status,final_load_N,cutbacks,run_dir";
+steps,newton_iterations,wall_s,status,final_load_N,cutbacks,external_work_J,stored_J,energy_imbalance_rel,run_dir";
 
 /// A run counts for the strength once its load has fallen below this fraction of its peak.
 pub const PAST_PEAK: f64 = 0.95;
@@ -84,6 +84,12 @@ pub struct StudyRow {
     /// Load at the last converged step (N).
     pub final_load_n: Option<f64>,
     pub cutbacks: Option<usize>,
+    /// External work and stored energy at the end (J): `W − stored` is the dissipated energy by the energy
+    /// balance, which does not carry the ledger's first-order step error (validation/README.md, run 3).
+    pub external_work_j: Option<f64>,
+    pub stored_j: Option<f64>,
+    /// `(W − stored − dissipated) / W` at the end.
+    pub energy_imbalance_rel: Option<f64>,
     /// The run's output folder.
     pub run_dir: PathBuf,
 }
@@ -390,6 +396,9 @@ fn empty_row(size: f64, seed: u64, run_dir: PathBuf, wall_s: f64) -> StudyRow {
         status: String::new(),
         final_load_n: None,
         cutbacks: None,
+        external_work_j: None,
+        stored_j: None,
+        energy_imbalance_rel: None,
         run_dir,
     }
 }
@@ -418,6 +427,9 @@ fn run_one(case: &Case, size: f64, seed: u64, dir: &Path) -> StudyRow {
             row.steps = Some(s.steps);
             row.newton_iterations = Some(s.newton_iterations);
             row.cutbacks = Some(s.cutbacks);
+            row.external_work_j = Some(s.external_work_J);
+            row.stored_j = Some(s.stored_J);
+            row.energy_imbalance_rel = Some(s.energy_imbalance_rel);
             row.final_load_n = r.outcome.records.last().map(|rec| rec.load_n);
             row.status = one_line(&s.status);
         }
@@ -489,6 +501,9 @@ pub fn csv_line(row: &StudyRow) -> String {
         csv_field(&row.status),
         opt_e(row.final_load_n),
         opt(row.cutbacks),
+        opt_e(row.external_work_j),
+        opt_e(row.stored_j),
+        opt_e(row.energy_imbalance_rel),
         csv_field(&row.run_dir.display().to_string()),
     ]
     .join(",")
@@ -664,7 +679,7 @@ mod tests {
         assert_eq!(csv_field("say \"x\""), "\"say \"\"x\"\"\"");
         let r = row(1e-3, 2, None, None, "failed: no mesh, sorry");
         let line = csv_line(&r);
-        assert!(line.starts_with("1.000000e-3,2,,,,,,,,,1.000,\"failed: no mesh, sorry\",,,x"));
+        assert!(line.starts_with("1.000000e-3,2,,,,,,,,,1.000,\"failed: no mesh, sorry\",,,,,,x"));
         assert_eq!(
             line.matches(',').count(),
             CSV_HEADER.matches(',').count() + 1

@@ -154,7 +154,10 @@ fn check_csv_row(fields: &[String], row: &StudyRow) {
     assert_eq!(fields[11], row.status);
     assert!(close(num(&fields[12]), row.final_load_n));
     assert_eq!(num(&fields[13]), row.cutbacks.map(|v| v as f64));
-    assert_eq!(fields[14], row.run_dir.display().to_string());
+    assert!(close(num(&fields[14]), row.external_work_j));
+    assert!(close(num(&fields[15]), row.stored_j));
+    assert!(close(num(&fields[16]), row.energy_imbalance_rel));
+    assert_eq!(fields[17], row.run_dir.display().to_string());
 }
 
 fn decode(path: &Path) -> image::RgbImage {
@@ -220,6 +223,8 @@ fn every_run_is_a_row_of_the_csv_and_the_figure() {
         let d = r.dissipated_j.expect("dissipated");
         let balance = summary["external_work_J"].as_f64().expect("W")
             - summary["stored_J"].as_f64().expect("stored");
+        assert_eq!(summary["external_work_J"].as_f64(), r.external_work_j);
+        assert_eq!(summary["stored_J"].as_f64(), r.stored_j);
         assert!(d > 0.9 * 0.08 && d < 0.08, "dissipated {d} J");
         assert!(
             (d / balance - 1.0).abs() < 0.03,
