@@ -152,7 +152,7 @@ pub struct MaterialSpec {
 }
 
 /// Which interior edges get an interface.
-#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum InsertSpec {
     /// `"all"` or `"none"`.
@@ -166,6 +166,38 @@ pub enum InsertSpec {
 pub enum InsertKeyword {
     All,
     None,
+}
+
+/// `insert = "all" | "none" | { regions = [...] } | { curves = [...] }`, with a message naming the accepted
+/// forms (an untagged enum would only say that no variant matched) and the table's own errors kept.
+impl<'de> Deserialize<'de> for InsertSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = InsertSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("\"all\", \"none\", { regions = [...] } or { curves = [...] }")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<InsertSpec, E> {
+                match v {
+                    "all" => Ok(InsertSpec::Keyword(InsertKeyword::All)),
+                    "none" => Ok(InsertSpec::Keyword(InsertKeyword::None)),
+                    other => Err(E::custom(format!(
+                        "`insert` must be \"all\", \"none\", {{ regions = [...] }} or {{ curves = [...] }}, \
+                         got \"{other}\""
+                    ))),
+                }
+            }
+            fn visit_map<M: serde::de::MapAccess<'de>>(
+                self,
+                map: M,
+            ) -> Result<InsertSpec, M::Error> {
+                InsertGroups::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                    .map(InsertSpec::Groups)
+            }
+        }
+        deserializer.deserialize_any(Visitor)
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
@@ -423,6 +455,10 @@ pub struct ControlSpec {
     /// Relative force tolerance of Newton's method.
     #[serde(default = "default_tolerance")]
     pub tolerance: f64,
+    /// Secondary relative tolerance: a step whose iterations stagnate below it is accepted (and counted in
+    /// `summary.json` as `loosely_converged_steps`).
+    #[serde(default = "default_loose_tolerance")]
+    pub loose_tolerance: f64,
     /// Force floor as a fraction of the running peak reaction (absolute floor of the residual test).
     #[serde(default = "default_force_floor")]
     pub force_floor: f64,
@@ -434,14 +470,22 @@ pub struct ControlSpec {
     /// Number of successive halvings of a failed step before the run stops.
     #[serde(default = "default_max_cutbacks")]
     pub max_cutbacks: usize,
-    /// Dissipation per step (fraction of the expected total GfI·area... as J) below which dissipation control
-    /// hands back to indirect displacement control (auto mode); default chosen from the model.
+    /// Dissipation per step (J) above which auto mode switches to dissipation control, and below which it
+    /// hands back to displacement-type control; default 1e-4 × the external work when dissipation starts.
     #[serde(default)]
     pub dissipation_threshold: Option<f64>,
+    /// Accuracy of the energy ledger: a step is rejected and retried smaller when its imbalance
+    /// `ΔW − ΔS − ΔD` exceeds this fraction of `max(ΔD, D/50)` (the implicit update integrates dissipation to
+    /// first order; this bounds the accumulated imbalance to about this fraction of the dissipated energy).
+    #[serde(default = "default_energy_tolerance")]
+    pub energy_tolerance: f64,
 }
 
 fn default_tolerance() -> f64 {
     1e-6
+}
+fn default_loose_tolerance() -> f64 {
+    1e-4
 }
 fn default_force_floor() -> f64 {
     1e-3
@@ -455,6 +499,9 @@ fn default_optimal_iterations() -> usize {
 fn default_max_cutbacks() -> usize {
     10
 }
+fn default_energy_tolerance() -> f64 {
+    4e-3
+}
 
 impl Default for ControlSpec {
     fn default() -> Self {
@@ -467,11 +514,13 @@ impl Default for ControlSpec {
             target_load_factor: None,
             initial_increment: None,
             tolerance: default_tolerance(),
+            loose_tolerance: default_loose_tolerance(),
             force_floor: default_force_floor(),
             max_iterations: default_max_iterations(),
             optimal_iterations: default_optimal_iterations(),
             max_cutbacks: default_max_cutbacks(),
             dissipation_threshold: None,
+            energy_tolerance: default_energy_tolerance(),
         }
     }
 }
@@ -789,6 +838,9 @@ impl Case {
                 format!("must lie in (0, 1), got {}", c.tolerance),
             ));
         }
+        if !(c.loose_tolerance > 0.0 && c.loose_tolerance < 1.0) {
+            return Err(self.invalid("control.loose_tolerance", format!("must lie in (0, 1), got {}", c.loose_tolerance)));
+        }
         if !(c.force_floor >= 0.0 && c.force_floor < 1.0) {
             return Err(self.invalid(
                 "control.force_floor",
@@ -822,6 +874,9 @@ impl Case {
                     "give a non-empty list of finite values (m)",
                 ));
             }
+        }
+        if !(c.energy_tolerance > 0.0 && c.energy_tolerance <= 1.0) {
+            return Err(self.invalid("control.energy_tolerance", format!("must lie in (0, 1], got {}", c.energy_tolerance)));
         }
         if c.load_steps == Some(0) {
             return Err(self.invalid("control.load_steps", "must be at least 1"));

@@ -9,7 +9,9 @@
 
 pub mod analytical;
 pub mod assembly;
+pub mod bench;
 pub mod case;
+pub mod cracks;
 pub mod element;
 pub mod law;
 pub mod linsolve;
