@@ -311,11 +311,8 @@ impl Assembler {
     ) -> Energies {
         // Bulk: linear, f = K_bulk u over all node DOFs (parallel over rows); energy ½ uᵀ K u.
         self.bulk_full.mul_vec(u, f_full);
-        let bulk_energy = 0.5
-            * u.par_iter()
-                .zip(f_full.par_iter())
-                .map(|(a, b)| a * b)
-                .sum::<f64>();
+        // sequential: a parallel float sum is not bit-reproducible
+        let bulk_energy = 0.5 * u.iter().zip(f_full.iter()).map(|(a, b)| a * b).sum::<f64>();
         let mut energies = Energies {
             bulk: bulk_energy,
             ..Energies::default()

@@ -64,9 +64,54 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run one point of a case's cohesive law along a prescribed jump / traction path (CSV in, CSV + PNG out).
+    LawPath {
+        /// The case file whose material is used.
+        case: PathBuf,
+        /// The path: CSV with a header naming the controlled components (see docs/cohesive_law.md).
+        path: PathBuf,
+        /// Material name (default: the case's only material with a cohesive law).
+        #[arg(long)]
+        material: Option<String>,
+        /// Interface length (m) that `stiffness = { alpha = … }` needs (k_n = α E / h).
+        #[arg(long, default_value_t = 1e-3)]
+        length: f64,
+        /// Output CSV (the PNG is written beside it).
+        #[arg(long, default_value = "out/law_path.csv")]
+        out: PathBuf,
+    },
+    /// Mesh-convergence study: remesh at several sizes and seeds, run each, write convergence.csv/.png.
+    Converge {
+        case: PathBuf,
+        /// Element sizes (m), comma separated, e.g. 2.5e-3,1.5e-3,1e-3,6e-4.
+        #[arg(long)]
+        sizes: String,
+        /// gmsh seeds per size (1..=N).
+        #[arg(long, default_value_t = 1)]
+        seeds: usize,
+        /// Runs in parallel (each run also uses rayon for assembly).
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+        /// Output folder.
+        #[arg(long, default_value = "out/convergence")]
+        out: PathBuf,
+    },
+    /// Benchmark the elastic disc (mesh, pattern, assembly, factorisations, solve, memory) at several sizes.
+    Bench {
+        /// Element sizes (m), comma separated; the default reaches ≈ 300k DOFs.
+        #[arg(long, default_value = "2e-3,1e-3,5e-4,2.5e-4")]
+        sizes: String,
+        /// Repeats per timed stage (medians are reported).
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+    },
 }
 
 fn main() -> ExitCode {
+    // the benchmark measures every size in a child process of this binary (clean peak memory)
+    if let Some(code) = czfem::bench::child_entry() {
+        return code;
+    }
     let cli = Cli::parse();
     match dispatch(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
@@ -129,6 +174,55 @@ fn dispatch(command: Command) -> Result<()> {
             out,
             json,
         } => mesh_command(&input, size, seed, insert, &out, json),
+        Command::LawPath {
+            case,
+            path,
+            material,
+            length,
+            out,
+        } => {
+            let c = Case::load(&case)?;
+            if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir)
+                    .with_context(|| format!("creating {}", dir.display()))?;
+            }
+            let s = czfem::law_path_cli::law_path(&c, material.as_deref(), length, &path, &out)?;
+            println!(
+                "material {}: k_n = {:.4e} Pa/m, k_s = {:.4e} Pa/m; {} points; peak σ = {:.4e} Pa, peak |τ| = {:.4e} Pa; \
+                 work {:.6e} J/m², dissipated {:.6e} J/m², final κ = {:.4e} m",
+                s.material, s.kn, s.ks, s.points, s.peak_sigma, s.peak_tau, s.work, s.dissipated, s.kappa
+            );
+            println!("wrote {} and {}", out.display(), s.figure.display());
+            Ok(())
+        }
+        Command::Converge {
+            case,
+            sizes,
+            seeds,
+            jobs,
+            out,
+        } => {
+            let c = Case::load(&case)?;
+            let sizes = czfem::study::parse_sizes(&sizes)?;
+            let rows = czfem::study::converge_with_progress(&c, &sizes, seeds, jobs, &out, &|r| {
+                eprintln!(
+                    "h = {:.3e} m, seed {}: {} ({:.1} s)",
+                    r.size, r.seed, r.status, r.wall_s
+                );
+            })?;
+            println!("{}", czfem::study::summary_table(&rows));
+            println!(
+                "wrote {}/convergence.csv and convergence.png",
+                out.display()
+            );
+            Ok(())
+        }
+        Command::Bench { sizes, repeats } => {
+            let sizes = czfem::study::parse_sizes(&sizes)?;
+            let rows = czfem::bench::run_benchmark(&sizes, repeats)?;
+            println!("{}", czfem::bench::BenchTable(rows));
+            Ok(())
+        }
     }
 }
 

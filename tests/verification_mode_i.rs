@@ -101,7 +101,9 @@ fn mode_i_peak_envelope_and_work_for_1_2_4_elements() {
                 last.traction.x
             );
             if !name.starts_with("capped") {
-                assert!(rel(w_ref, p.gf_i()) < 1e-9, "{tag}");
+                // GfI plus the energy of the rounded end of the tension law (≈ 3e-7 GfI, docs/cohesive_law.md)
+                let rounded = p.gf_i() + p.tension_rounding_energy();
+                assert!(rel(w_ref, rounded) < 1e-9, "{tag}: {w_ref} vs {rounded}");
             }
             let area = fe.area;
             assert!((area - 1.0).abs() < 1e-12, "{tag}: area {area}");

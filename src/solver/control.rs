@@ -101,10 +101,10 @@ impl Constraint<'_> {
     }
 }
 
-/// `Σ w ΔD` of the trial point results (J).
+/// `Σ w ΔD` of the trial point results (J), summed sequentially (bit-reproducible).
 pub fn dissipation(model: &Model, points: &[[PointResult; 2]]) -> f64 {
     points
-        .par_iter()
+        .iter()
         .enumerate()
         .map(|(i, p)| {
             model.frames[i].weight(model.thickness)

@@ -205,11 +205,13 @@ struct Ledger {
 
 impl Ledger {
     /// External work of the step from the committed state to the one in `system` (trapezoid rule).
+    /// Summed sequentially: a parallel float sum's order (and last digit) depends on thread scheduling, and
+    /// runs must be bit-reproducible.
     fn work_increment(&self, system: &System) -> f64 {
         self.f
-            .par_iter()
+            .iter()
             .zip(&system.f_full)
-            .zip(self.u.par_iter().zip(&system.u_full))
+            .zip(self.u.iter().zip(&system.u_full))
             .map(|((f0, f1), (u0, u1))| 0.5 * (f0 + f1) * (u1 - u0))
             .sum()
     }

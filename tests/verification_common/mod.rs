@@ -389,6 +389,8 @@ pub fn run_stepped(text: &str, mesh: &Mesh, loading: &Loading) -> FeRun {
         tolerance: ctl.tolerance,
         force_floor: ctl.force_floor * peak,
         max_iterations: ctl.max_iterations,
+        // the verification driver accepts only fully converged steps
+        loose_tolerance: ctl.tolerance,
     };
     if model.constant_load.iter().any(|v| *v != 0.0) {
         let start = state.clone();
@@ -474,7 +476,8 @@ pub fn run_stepped(text: &str, mesh: &Mesh, loading: &Loading) -> FeRun {
                 &Constraint::Linear { c: &c, target: d },
                 &s,
             ) {
-                Ok(iterations) => {
+                Ok(converged) => {
+                    let iterations = converged.iterations;
                     for (q, p) in committed.iter_mut().zip(&trial.points) {
                         *q = [p[0].response.state, p[1].response.state];
                     }
@@ -684,7 +687,8 @@ pub fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
 /// law on a rigid block, see docs/verification.md); where σt = e^{-14} σt0 for the exponential.
 pub fn tension_end(p: &GbkParams) -> f64 {
     let s = p.softening();
-    let e = s.end(p.sigma_t0(), p.gf_i()).min(s.end(p.c0(), p.gf_ii()));
+    // the law rounds the last 1e-3 of the tensile curve: its end is `GbkParams::tension_end`
+    let e = p.tension_end().min(s.end(p.c0(), p.gf_ii()));
     if e.is_finite() {
         e * (1.0 - 1e-7)
     } else {
