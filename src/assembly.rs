@@ -43,6 +43,9 @@ pub struct PointResult {
     pub response: GbkResponse,
     /// Local jump `(u_n, u_s)` (m).
     pub jump: Vector2<f64>,
+    /// Yield value of the trial (Pa) when the point was held elastic ([`Assembler::update_points`]'s
+    /// `held`), else 0. Positive: the traction lies outside the strength surface by that much.
+    pub overshoot: f64,
 }
 
 impl Default for PointResult {
@@ -56,6 +59,7 @@ impl Default for PointResult {
                 regime: Regime::Elastic,
             },
             jump: Vector2::zeros(),
+            overshoot: 0.0,
         }
     }
 }
@@ -270,13 +274,15 @@ impl Assembler {
     }
 
     /// Evaluates every interface point for the full node-DOF displacements `u` from the committed states,
-    /// writing the trial results into `points`. Parallel over interfaces.
+    /// writing the trial results into `points`. Points flagged in `held` take the elastic branch whatever
+    /// their yield value (see `solver::newton`). Parallel over interfaces.
     pub fn update_points(
         &self,
         model: &Model,
         committed: &[[GbkState; 2]],
         u: &[f64],
         points: &mut [[PointResult; 2]],
+        held: Option<&[[bool; 2]]>,
     ) -> Result<(), AssemblyError> {
         points.par_iter_mut().enumerate().try_for_each(|(i, out)| {
             let f = &model.mesh.interfaces[i];
@@ -286,14 +292,30 @@ impl Assembler {
                 let (a, b) = (f.nodes[k], f.nodes[2 + k]);
                 let d = Vector2::new(u[2 * b] - u[2 * a], u[2 * b + 1] - u[2 * a + 1]);
                 let jump = r * d;
-                let response = model.laws[i]
-                    .update(&committed[i][k], jump)
-                    .map_err(|source| AssemblyError::Law {
-                        interface: i,
-                        point: k,
-                        source,
-                    })?;
-                out[k] = PointResult { response, jump };
+                let law_error = |source| AssemblyError::Law {
+                    interface: i,
+                    point: k,
+                    source,
+                };
+                out[k] = if held.is_some_and(|h| h[i][k]) {
+                    let (response, overshoot) = model.laws[i]
+                        .held_elastic(&committed[i][k], jump)
+                        .map_err(law_error)?;
+                    PointResult {
+                        response,
+                        jump,
+                        overshoot,
+                    }
+                } else {
+                    let response = model.laws[i]
+                        .update(&committed[i][k], jump)
+                        .map_err(law_error)?;
+                    PointResult {
+                        response,
+                        jump,
+                        overshoot: 0.0,
+                    }
+                };
             }
             Ok(())
         })

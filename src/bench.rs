@@ -276,7 +276,7 @@ pub fn measure(h: f64, repeats: usize, method: Method) -> Result<BenchRow, Bench
     let mut values = vec![0.0; assembler.nnz()];
     for _ in 0..repeats {
         let t = Instant::now();
-        assembler.update_points(&model, &committed, &u, &mut points)?;
+        assembler.update_points(&model, &committed, &u, &mut points, None)?;
         assembler.assemble(&model, &u, &points, &mut f_full, Some(&mut values));
         assembly_t.push(t.elapsed().as_secs_f64());
     }

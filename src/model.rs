@@ -12,7 +12,7 @@ use crate::case::{
 use crate::element::interface::InterfaceFrame;
 use crate::law::elastic::{Analysis, Elastic};
 use crate::law::gbk::LawError;
-use crate::law::gbk::{gbk_stored_energy, gbk_update, GbkParams, GbkResponse, GbkState};
+use crate::law::gbk::{gbk_held_elastic, gbk_stored_energy, gbk_update, GbkParams, GbkResponse, GbkState};
 use crate::law::spec::{CohesiveSpec, LawKind};
 use crate::mesh::{InsertRule, LacedMesh};
 use nalgebra::{Matrix2, Vector2};
@@ -138,6 +138,19 @@ impl InterfaceLaw {
                     regime: crate::law::gbk::Regime::Elastic,
                 })
             }
+        }
+    }
+
+    /// The elastic branch at `jump` whatever the yield value, with the trial's yield value (Pa, > 0 is an
+    /// overshoot; 0 for the elastic law): a point held elastic by the Newton iteration.
+    pub fn held_elastic(
+        &self,
+        committed: &GbkState,
+        jump: Vector2<f64>,
+    ) -> Result<(GbkResponse, f64), LawError> {
+        match self {
+            InterfaceLaw::Gbk(p) => gbk_held_elastic(p, committed, jump),
+            InterfaceLaw::Elastic { .. } => Ok((self.update(committed, jump)?, 0.0)),
         }
     }
 

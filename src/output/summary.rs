@@ -29,6 +29,10 @@ pub struct Summary {
     pub accuracy_rejections: usize,
     /// Steps accepted on the secondary Newton tolerance (`control.loose_tolerance`).
     pub loosely_converged_steps: usize,
+    /// Steps in which Newton's method held points elastic (they alternated between loading and unloading),
+    /// and those point-steps summed (`solver::newton::HOLD_AFTER_FLIPS`).
+    pub held_elastic_steps: usize,
+    pub held_elastic_points: usize,
     /// Largest load of the path (N, for the case's thickness).
     pub peak_load_N: f64,
     pub peak_step: usize,

@@ -7,9 +7,9 @@
 
 use super::control::{Constraint, Linearised};
 use crate::assembly::{Assembler, AssemblyError, Energies, PointResult};
-use crate::law::gbk::GbkState;
+use crate::law::gbk::{GbkState, Regime};
 use crate::linsolve::{LuSolver, SolveError};
-use crate::model::Model;
+use crate::model::{InterfaceLaw, Model};
 
 /// Why a step's iterations failed (the step is then rolled back and cut).
 #[derive(Debug, thiserror::Error)]
@@ -24,11 +24,22 @@ pub enum NewtonFailure {
     NotFinite,
     #[error("constraint is singular (w + h·d_f = {0:.2e})")]
     SingularConstraint(f64),
+    #[error(
+        "a point held elastic overshoots its strength surface by {0:.2e} σt0 (limit {HELD_OVERSHOOT:.0e})"
+    )]
+    HeldOvershoot(f64),
     #[error(transparent)]
     Law(#[from] AssemblyError),
     #[error(transparent)]
     Linear(#[from] SolveError),
 }
+
+/// A point whose regime switches between elastic and inelastic this many times within one step is held
+/// elastic for the rest of the step's iterations (see [`System::iterate`]).
+pub const HOLD_AFTER_FLIPS: u8 = 3;
+/// Largest yield value of a held point at convergence, as a fraction of its σt0; beyond it the step fails
+/// (and is cut).
+pub const HELD_OVERSHOOT: f64 = 1e-2;
 
 /// Tolerances of one step.
 #[derive(Clone, Copy, Debug)]
@@ -49,6 +60,8 @@ pub struct Converged {
     pub iterations: usize,
     /// Accepted on the secondary tolerance.
     pub loose: bool,
+    /// Points held elastic in the step ([`HOLD_AFTER_FLIPS`]).
+    pub held: usize,
 }
 
 /// The assembled system and its workspaces, reused by every iteration of every step.
@@ -68,6 +81,10 @@ pub struct System<'m> {
     pub time_assembly: f64,
     pub time_factor: f64,
     pub factorisations: usize,
+    /// Points held elastic in the current step, and how often each switched regime in it.
+    held: Vec<[bool; 2]>,
+    n_held: usize,
+    flips: Vec<[u8; 2]>,
 }
 
 /// A trial (or converged) state.
@@ -113,6 +130,9 @@ impl<'m> System<'m> {
             time_assembly: 0.0,
             time_factor: 0.0,
             factorisations: 0,
+            held: vec![[false; 2]; model.mesh.interfaces.len()],
+            n_held: 0,
+            flips: vec![[0; 2]; model.mesh.interfaces.len()],
         })
     }
 
@@ -143,8 +163,9 @@ impl<'m> System<'m> {
         let t0 = std::time::Instant::now();
         let model = self.model;
         model.dofs.expand(&state.a, &mut self.u_full);
+        let held = (self.n_held > 0).then_some(self.held.as_slice());
         self.assembler
-            .update_points(model, committed, &self.u_full, &mut state.points)?;
+            .update_points(model, committed, &self.u_full, &mut state.points, held)?;
         if let Some(prev) = previous {
             for (now, before) in state.points.iter_mut().zip(prev) {
                 for (p, q) in now.iter_mut().zip(before) {
@@ -248,6 +269,9 @@ impl<'m> System<'m> {
         settings: &NewtonSettings,
     ) -> Result<Converged, NewtonFailure> {
         let n = self.model.dofs.n_eq;
+        self.held.iter_mut().for_each(|h| *h = [false; 2]);
+        self.flips.iter_mut().for_each(|f| *f = [0; 2]);
+        self.n_held = 0;
         let loose_ok = |rel: f64, lin: &Linearised| {
             rel <= settings.loose_tolerance
                 && lin.g.abs() <= settings.loose_tolerance * lin.scale.max(f64::MIN_POSITIVE)
@@ -282,17 +306,11 @@ impl<'m> System<'m> {
                 );
             }
             if it > 0 && rel <= settings.tolerance && g_ok {
-                return Ok(Converged {
-                    iterations: it,
-                    loose: false,
-                });
+                return self.converged(state, it, false);
             }
             if it == settings.max_iterations {
                 if loose_ok(rel, &lin) {
-                    return Ok(Converged {
-                        iterations: it,
-                        loose: true,
-                    });
+                    return self.converged(state, it, true);
                 }
                 return Err(NewtonFailure::MaxIterations(it, rel));
             }
@@ -313,10 +331,7 @@ impl<'m> System<'m> {
                     return Err(NewtonFailure::Stagnating(rel));
                 }
                 if rel > 0.9 * old && loose_ok(rel, &lin) {
-                    return Ok(Converged {
-                        iterations: it,
-                        loose: true,
-                    });
+                    return self.converged(state, it, true);
                 }
             }
             let (df, dr) = self.solve_bordered()?;
@@ -389,11 +404,74 @@ impl<'m> System<'m> {
                 rel = r;
                 lin = l;
             }
+            if self.hold_flipping_points(&state.points, &base.points) {
+                // the residual changes with the held points: measure it again
+                let (r, l) = self.measure(committed, start, state, constraint, settings, None)?;
+                rel = r;
+                lin = l;
+            }
         }
         Err(NewtonFailure::MaxIterations(
             settings.max_iterations,
             f64::NAN,
         ))
+    }
+}
+
+impl System<'_> {
+    /// Counts the points whose regime switched between elastic and inelastic from `before` to `now`, and
+    /// holds elastic those that did so [`HOLD_AFTER_FLIPS`] times in this step. Near a peak, a few points of
+    /// a softening structure can alternate between loading and unloading from one iterate to the next
+    /// (each choice pushes the neighbours the other way), so Newton's method cycles; holding them makes the
+    /// residual smooth. A held point carries the elastic traction even if it lies a little outside the
+    /// strength surface; the step fails if that overshoot exceeds [`HELD_OVERSHOOT`], and the next step
+    /// returns it to the surface. Returns whether a point was newly held.
+    fn hold_flipping_points(&mut self, now: &[[PointResult; 2]], before: &[[PointResult; 2]]) -> bool {
+        let mut newly = 0;
+        for (i, (p, q)) in now.iter().zip(before).enumerate() {
+            for k in 0..2 {
+                let (a, b) = (p[k].response.regime, q[k].response.regime);
+                if a == b || (a != Regime::Elastic && b != Regime::Elastic) || self.held[i][k] {
+                    continue;
+                }
+                self.flips[i][k] = self.flips[i][k].saturating_add(1);
+                if self.flips[i][k] >= HOLD_AFTER_FLIPS {
+                    self.held[i][k] = true;
+                    newly += 1;
+                }
+            }
+        }
+        self.n_held += newly;
+        newly > 0
+    }
+
+    /// The converged result, after checking the overshoot of the held points.
+    fn converged(
+        &self,
+        state: &State,
+        iterations: usize,
+        loose: bool,
+    ) -> Result<Converged, NewtonFailure> {
+        if self.n_held > 0 {
+            let mut worst = 0.0f64;
+            for (i, (p, h)) in state.points.iter().zip(&self.held).enumerate() {
+                if let InterfaceLaw::Gbk(law) = &self.model.laws[i] {
+                    for k in 0..2 {
+                        if h[k] {
+                            worst = worst.max(p[k].overshoot / law.sigma_t0());
+                        }
+                    }
+                }
+            }
+            if worst > HELD_OVERSHOOT {
+                return Err(NewtonFailure::HeldOvershoot(worst));
+            }
+        }
+        Ok(Converged {
+            iterations,
+            loose,
+            held: self.n_held,
+        })
     }
 }
 

@@ -113,6 +113,10 @@ pub struct PathOutcome {
     pub accuracy_rejections: usize,
     /// Steps accepted on the secondary (loose) tolerance.
     pub loose_steps: usize,
+    /// Point-steps held elastic by Newton's method (a point alternating between loading and unloading),
+    /// summed over the steps, and the number of steps with any.
+    pub held_points: usize,
+    pub held_steps: usize,
     pub mode_switches: Vec<(usize, &'static str, &'static str)>,
     /// Load platen displacement per unit λ of the initial tangent (m), along the platen direction.
     pub initial_platen_rate: Option<f64>,
@@ -268,6 +272,8 @@ struct Runner<'m, 'o> {
     cutbacks: usize,
     accuracy_rejections: usize,
     loose_steps: usize,
+    held_points: usize,
+    held_steps: usize,
     first_softening: Option<FirstCrack>,
     first_full_crack: Option<FirstCrack>,
     first_full_positions: Vec<[f64; 2]>,
@@ -391,6 +397,8 @@ impl<'m, 'o> Runner<'m, 'o> {
             cutbacks: 0,
             accuracy_rejections: 0,
             loose_steps: 0,
+            held_points: 0,
+            held_steps: 0,
             first_softening: None,
             first_full_crack: None,
             first_full_positions: Vec::new(),
@@ -595,7 +603,11 @@ impl<'m, 'o> Runner<'m, 'o> {
                 self.system
                     .iterate(&self.committed, &start, &mut trial, &constraint, &settings);
             match result {
-                Ok(Converged { iterations, loose }) => {
+                Ok(Converged {
+                    iterations,
+                    loose,
+                    held,
+                }) => {
                     // Energy accuracy of the step.
                     let dw = self.ledger.work_increment(&self.system);
                     let ds = stored(&trial) - stored(&self.state);
@@ -632,6 +644,10 @@ impl<'m, 'o> Runner<'m, 'o> {
                     self.newton_iterations += iterations;
                     if loose {
                         self.loose_steps += 1;
+                    }
+                    if held > 0 {
+                        self.held_points += held;
+                        self.held_steps += 1;
                     }
                     let rec = self.record(step, iterations, plan.size);
                     let is_peak = rec.load_n > self.peak_load;
@@ -976,6 +992,8 @@ impl<'m, 'o> Runner<'m, 'o> {
             cutbacks: self.cutbacks,
             accuracy_rejections: self.accuracy_rejections,
             loose_steps: self.loose_steps,
+            held_points: self.held_points,
+            held_steps: self.held_steps,
             mode_switches: self.mode_switches,
             initial_platen_rate: self.platen_rate,
             initial_monitor_rate: self.monitor_rate,

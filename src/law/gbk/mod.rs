@@ -177,6 +177,33 @@ pub fn gbk_elastic(
     (tr.t, Matrix2::new(tr.k_nn, 0.0, 0.0, p.ks))
 }
 
+/// The elastic branch of the update whatever the trial's yield value, with that value `F_tr` (Pa; > 0 is an
+/// overshoot of the strength surface). For a point that the global Newton iteration holds elastic because
+/// it kept switching between loading and unloading (see `solver::newton`); the next step returns it.
+pub fn gbk_held_elastic(
+    p: &GbkParams,
+    committed: &GbkState,
+    jump: Vector2<f64>,
+) -> Result<(GbkResponse, f64), LawError> {
+    check_input(p, committed, &jump)?;
+    let tr = elastic_rule(p, committed, &jump);
+    let f_tr = yield_value(tr.t.x, tr.t.y, &p.strength(committed.kappa));
+    Ok((elastic_response(p, committed, &tr), f_tr))
+}
+
+fn elastic_response(p: &GbkParams, committed: &GbkState, tr: &trial::Trial) -> GbkResponse {
+    GbkResponse {
+        traction: tr.t,
+        tangent: Matrix2::new(tr.k_nn, 0.0, 0.0, p.ks),
+        state: GbkState {
+            open: tr.u_f > 0.0,
+            ..*committed
+        },
+        dissipation: 0.0,
+        regime: Regime::Elastic,
+    }
+}
+
 /// One implicit update of the law at jump `jump` (m) from the committed state.
 ///
 /// Allocation-free and deterministic; never mutates `committed`. Errors: non-finite or out-of-range input
@@ -191,16 +218,7 @@ pub fn gbk_update(
     let st_n = p.strength(committed.kappa);
     let f_tr = yield_value(tr.t.x, tr.t.y, &st_n);
     if f_tr <= gbk_yield_tolerance(p, committed, jump, tr.t) {
-        return Ok(GbkResponse {
-            traction: tr.t,
-            tangent: Matrix2::new(tr.k_nn, 0.0, 0.0, p.ks),
-            state: GbkState {
-                open: tr.u_f > 0.0,
-                ..*committed
-            },
-            dissipation: 0.0,
-            regime: Regime::Elastic,
-        });
+        return Ok(elastic_response(p, committed, &tr));
     }
     let open = p.open_shear == OpenShear::Slide && committed.open;
     let inp = ReturnInput {
