@@ -2,7 +2,7 @@
 //!
 //! Units are SI throughout: m, Pa, N, J/m². Paths in a case file are relative to the case file's folder.
 //! Every table rejects unknown keys, so a misspelt key is an error naming it, never silently ignored.
-//! The README's "Case file reference" documents every key; `cases/*.toml` show them in use.
+//! docs/case_reference.md documents every key; `cases/*.toml` show them in use.
 
 use crate::law::elastic::Analysis;
 use crate::law::spec::CohesiveSpec;

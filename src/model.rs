@@ -12,7 +12,9 @@ use crate::case::{
 use crate::element::interface::InterfaceFrame;
 use crate::law::elastic::{Analysis, Elastic};
 use crate::law::gbk::LawError;
-use crate::law::gbk::{gbk_held_elastic, gbk_stored_energy, gbk_update, GbkParams, GbkResponse, GbkState};
+use crate::law::gbk::{
+    gbk_held_elastic, gbk_stored_energy, gbk_update, GbkParams, GbkResponse, GbkState,
+};
 use crate::law::spec::{CohesiveSpec, LawKind};
 use crate::mesh::{InsertRule, LacedMesh};
 use nalgebra::{Matrix2, Vector2};

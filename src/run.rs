@@ -2,7 +2,8 @@
 //!
 //! Output folder layout (names are part of the interface, see the README):
 //! `summary.json`, `path.csv`, `steps/step_NNNNN.vtu`, `result.pvd`, `load_displacement.png`,
-//! `load_monitor.png`, `cracks_peak.png`, `cracks_final.png` (and `stress_strain.png` for UCS tests).
+//! `load_monitor.png`, `energy.png`, `cracks_peak.png`, `cracks_final.png` (and `stress_strain.png` for UCS
+//! tests); docs/outputs.md describes each.
 
 use crate::case::{Case, CaseError, InsertKeyword, InsertSpec, TestKind};
 use crate::mesh::{self, LacedMesh, Mesh, MeshError};

@@ -46,8 +46,9 @@ impl LawKind {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Deserialize, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum OpenShear {
-    /// [ours, default] While the trial gap is open (`g = u_n − u_pn > 0`) no dilatant compression can build:
-    /// the flow is associated on the tensile side and a `σ = 0` corner return caps the shear at `τ0(κ)`.
+    /// [ours, default] While the committed crack is open no dilatant compression can build: on the tensile
+    /// side the flow's dilatancy ramps to 0 as σ → 0 (`Flow::OpenRamp`), with the `σ = 0` corner return at
+    /// `τ0(κ)` as fallback; a trial closing in the step slides without dilatancy.
     #[default]
     Slide,
     /// Plain full-K return with the dilatant flow for all trial states (Cervenka's reading): shearing an

@@ -426,7 +426,11 @@ impl System<'_> {
     /// residual smooth. A held point carries the elastic traction even if it lies a little outside the
     /// strength surface; the step fails if that overshoot exceeds [`HELD_OVERSHOOT`], and the next step
     /// returns it to the surface. Returns whether a point was newly held.
-    fn hold_flipping_points(&mut self, now: &[[PointResult; 2]], before: &[[PointResult; 2]]) -> bool {
+    fn hold_flipping_points(
+        &mut self,
+        now: &[[PointResult; 2]],
+        before: &[[PointResult; 2]],
+    ) -> bool {
         let mut newly = 0;
         for (i, (p, q)) in now.iter().zip(before).enumerate() {
             for k in 0..2 {

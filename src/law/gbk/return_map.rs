@@ -3,7 +3,9 @@
 //! Unknowns `(σ, w = |τ|, Δλ)` with `sign τ = sign τ_tr` (the shear equation keeps the sign). Three return
 //! types, tried in this order:
 //! 1. **apex corner** (only where `a(κ_n + Δλ) = 0`): `t = (σt_e, 0)`, `Δλ = |K⁻¹(t_tr − t)|`;
-//! 2. **open corner** (committed crack open under `open_shear = "slide"`, σ_tr ≥ 0): `t = (0, ±τ0)`, `Δλ = |K⁻¹(t_tr − t)|`;
+//! 2. **open crack** (committed crack open under `open_shear = "slide"`, σ_tr ≥ 0): `t = 0` when fully
+//!    opened, else the smooth return with the ramp flow (`Flow::OpenRamp`), the σ = 0 corner
+//!    `t = (0, ±τ0)`, `Δλ = |K⁻¹(t_tr − t)|` as fallback;
 //! 3. **smooth return**: Newton on the 3×3 system, with a bracketed fallback that parametrises the surface by
 //!    `w` (monotone shear equation, bisected) and brackets `Δλ` on the normal equation.
 //!
@@ -39,6 +41,8 @@ pub(crate) struct Returned {
 
 const MAX_NEWTON: usize = 40;
 const MAX_POLISH: usize = 4;
+/// Step halvings of the local Newton iteration's backtracking.
+const MAX_BACKTRACK: usize = 6;
 const MAX_BRACKET: usize = 4000;
 /// Relative slack of the cone (acceptance) tests of the corner returns.
 const CONE_SLACK: f64 = 1e-12;
@@ -464,19 +468,48 @@ fn newton(
     iters: usize,
     tol: f64,
 ) -> Option<(Vector3<f64>, Eval)> {
+    // The ramp flow's solution has σ ≥ −σ_s (its trial is tensile); below, γ = 0 and the iterate cycles.
+    let sigma_floor = if flow == Flow::OpenRamp {
+        -OPEN_RAMP_SHIFT * OPEN_RAMP * p.sigma_t0
+    } else {
+        f64::NEG_INFINITY
+    };
+    let project = |mut y: Vector3<f64>| {
+        y[0] = y[0].max(sigma_floor);
+        y[1] = y[1].max(0.0);
+        y[2] = y[2].max(0.0);
+        y
+    };
     let mut x = x0;
+    let mut ev = eval_smooth(p, inp, flow, &x)?;
     for _ in 0..iters {
-        let ev = eval_smooth(p, inp, flow, &x)?;
         if x[2] > 0.0 && converged(&ev.r, tol) {
             return Some((x, ev));
         }
         let dx = ev.jac.lu().solve(&(-ev.r))?;
-        x += dx;
-        x[1] = x[1].max(0.0);
-        x[2] = x[2].max(0.0);
-        if !x.iter().all(|v| v.is_finite()) {
-            return None;
+        // Backtracking on max|r|: a full step from a trial far outside the surface (a large increment)
+        // can overshoot across the kinks of γ and the w ≥ 0 bound and cycle.
+        let r0 = ev.r.amax();
+        let mut alpha = 1.0;
+        let mut next = None;
+        for _ in 0..MAX_BACKTRACK {
+            let y = project(x + alpha * dx);
+            if !y.iter().all(|v| v.is_finite()) {
+                return None;
+            }
+            match eval_smooth(p, inp, flow, &y) {
+                Some(e) if e.r.amax() < r0 || x[2] == 0.0 => {
+                    next = Some((y, e));
+                    break;
+                }
+                Some(e) if next.is_none() => next = Some((y, e)),
+                _ => {}
+            }
+            alpha *= 0.5;
         }
+        let (y, e) = next?;
+        x = y;
+        ev = e;
     }
     None
 }
