@@ -343,6 +343,18 @@ impl LuSolver {
         Ok(())
     }
 
+    /// Whether `Method::Auto` has switched to LU for good (a symmetric matrix was not positive definite).
+    /// Part of the solver's history: path following saves it with a step and restores it when the step is
+    /// rolled back, so a rejected attempt leaves no trace.
+    pub fn lu_fallback(&self) -> bool {
+        self.cholesky_failed
+    }
+
+    /// Restores [`Self::lu_fallback`] (see there).
+    pub fn set_lu_fallback(&mut self, fallback: bool) {
+        self.cholesky_failed = fallback;
+    }
+
     /// Number of [`Self::factorize`] calls that kept the previous factorisation.
     pub fn reused_factorisations(&self) -> usize {
         self.reused

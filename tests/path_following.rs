@@ -763,12 +763,9 @@ const ROUND_OFF_TOL: f64 = 1e-8;
 /// backs at the limit point and the status line: the extra failed attempt changed nothing any later step
 /// depends on (law history, λ, unknowns, ledger, predictor, step sizes).
 ///
-/// Against a run that starts at 3e4 without failing, the agreement is to round-off only ([`ROUND_OFF_TOL`]),
-/// checked here in `auto` mode through the whole snap-back: a failed attempt above the peak meets a symmetric
-/// indefinite (softening) tangent, after which the linear solver (src/linsolve.rs, `cholesky_failed`) factorises
-/// by LU instead of Cholesky for the rest of the run. That switch is solver state, not committed history, and a
-/// roll-back does not undo it. The strict form is `cut_back_run_equals_the_run_started_with_the_smaller_step`
-/// (ignored: it fails by ≈ 1e-14).
+/// Against a run that starts at 3e4 without failing, the agreement is checked here to round-off
+/// ([`ROUND_OFF_TOL`]) in `auto` mode through the whole snap-back; the strict (bit-identical) form is
+/// `cut_back_run_equals_the_run_started_with_the_smaller_step`.
 #[test]
 fn failed_attempts_leave_no_trace() {
     let a = bar_first_load_step("load", "1.2e5");
@@ -833,10 +830,11 @@ fn failed_attempts_leave_no_trace() {
 }
 
 /// The strict form of the requirement: a run whose first step failed and was halved equals bit for bit the run
-/// that starts with the halved step. Fails today by ≈ 1e-14 (see `failed_attempts_leave_no_trace`: the
-/// linear solver's Cholesky → LU switch is not rolled back). Run with `-- --ignored`.
+/// that starts with the halved step. A failed attempt above the peak meets a symmetric indefinite (softening)
+/// tangent and switches the linear solver from Cholesky to LU for good (`LuSolver::lu_fallback`); the runner
+/// saves that switch with each step and restores it on roll-back, which this test proves (it failed by
+/// ≈ 1e-14 before).
 #[test]
-#[ignore = "known: linsolve's sticky Cholesky → LU switch survives a rolled-back attempt (docs/solver.md)"]
 fn cut_back_run_equals_the_run_started_with_the_smaller_step() {
     let c = bar_first_load_step("auto", "6e4");
     let d = bar_first_load_step("auto", "3e4");

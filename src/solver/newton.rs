@@ -39,7 +39,7 @@ pub enum NewtonFailure {
 pub const HOLD_AFTER_FLIPS: u8 = 3;
 /// Largest yield value of a held point at convergence, as a fraction of its σt0; beyond it the step fails
 /// (and is cut).
-pub const HELD_OVERSHOOT: f64 = 1e-2;
+pub const HELD_OVERSHOOT: f64 = 3e-2;
 
 /// Tolerances of one step.
 #[derive(Clone, Copy, Debug)]
@@ -52,6 +52,8 @@ pub struct NewtonSettings {
     /// Secondary relative tolerance: an iteration that stagnates or runs out of iterations below it is
     /// accepted (non-smooth points switching branch can keep the residual from reaching `tolerance`).
     pub loose_tolerance: f64,
+    /// Hold elastic the points that keep switching between loading and unloading ([`HOLD_AFTER_FLIPS`]).
+    pub hold_flipping_points: bool,
 }
 
 /// How a step converged.
@@ -404,7 +406,9 @@ impl<'m> System<'m> {
                 rel = r;
                 lin = l;
             }
-            if self.hold_flipping_points(&state.points, &base.points) {
+            if settings.hold_flipping_points
+                && self.hold_flipping_points(&state.points, &base.points)
+            {
                 // the residual changes with the held points: measure it again
                 let (r, l) = self.measure(committed, start, state, constraint, settings, None)?;
                 rel = r;

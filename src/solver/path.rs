@@ -409,7 +409,7 @@ impl<'m, 'o> Runner<'m, 'o> {
         })
     }
 
-    fn newton_settings(&self) -> NewtonSettings {
+    fn newton_settings(&self, mode: Mode) -> NewtonSettings {
         let force = self
             .peak_force_norm
             .max(self.f_ref_norm * self.state.lambda.abs());
@@ -418,6 +418,9 @@ impl<'m, 'o> Runner<'m, 'o> {
             force_floor: self.ctl.force_floor * force,
             max_iterations: self.ctl.max_iterations,
             loose_tolerance: self.ctl.loose_tolerance.max(self.ctl.tolerance),
+            // Only under the path-following constraints: under load or displacement control a held point
+            // could carry the structure past its limit point (tests/path_following.rs shows it on the bar).
+            hold_flipping_points: matches!(mode, Mode::Indirect | Mode::Dissipation),
         }
     }
 
@@ -434,7 +437,7 @@ impl<'m, 'o> Runner<'m, 'o> {
             let start = self.state.clone();
             let settings = NewtonSettings {
                 force_floor: 1e-9 * self.f_ref_norm,
-                ..self.newton_settings()
+                ..self.newton_settings(Mode::Load)
             };
             let mut trial = self.state.clone();
             self.system.iterate(
@@ -581,6 +584,7 @@ impl<'m, 'o> Runner<'m, 'o> {
             }
             let plan = self.plan();
             let start = self.state.clone();
+            let lu_fallback = self.system.lu.lu_fallback();
             let mut trial = self.predictor(&plan);
             let constraint = match plan.mode {
                 Mode::Load => Constraint::Load {
@@ -598,7 +602,7 @@ impl<'m, 'o> Runner<'m, 'o> {
                     target: plan.target,
                 },
             };
-            let settings = self.newton_settings();
+            let settings = self.newton_settings(plan.mode);
             let result =
                 self.system
                     .iterate(&self.committed, &start, &mut trial, &constraint, &settings);
@@ -633,6 +637,7 @@ impl<'m, 'o> Runner<'m, 'o> {
                             plan.size
                         ));
                         self.sizes.scale(plan.mode, factor);
+                        self.system.lu.set_lu_fallback(lu_fallback);
                         continue;
                     }
                     accuracy_retries = 0;
@@ -676,6 +681,8 @@ impl<'m, 'o> Runner<'m, 'o> {
                     self.dissipation_holdoff = self.dissipation_holdoff.saturating_sub(1);
                 }
                 Err(failure) => {
+                    // roll back the solver's history too
+                    self.system.lu.set_lu_fallback(lu_fallback);
                     self.cutbacks += 1;
                     step_cuts += 1;
                     failures_in_mode += 1;
