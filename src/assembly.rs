@@ -14,8 +14,8 @@ use crate::model::{DofSlot, Model};
 use nalgebra::{Matrix2, SVector, Vector2};
 use rayon::prelude::*;
 
-/// Stiffness added to every interface point's tangent (not to its traction), as a fraction of its elastic
-/// stiffness: a fragment whose interfaces have all softened completely carries no load and has no stiffness,
+/// Stiffness added to the tangent (not to the traction) of every interface point that is not intact-elastic, as
+/// a fraction of its elastic stiffness: a fragment whose interfaces have all softened completely carries no load and has no stiffness,
 /// so `K_T` would be singular; the floor keeps the Newton direction defined. The residual, and so every
 /// converged state, is unchanged.
 pub const TANGENT_FLOOR: f64 = 1e-6;
@@ -361,7 +361,15 @@ impl Assembler {
                 f_full[2 * b] += g[0];
                 f_full[2 * b + 1] += g[1];
                 if let Some(v) = values.as_deref_mut() {
-                    let kg = r.transpose() * (p.response.tangent + floor) * r * w;
+                    // the floor only where the tangent is not the intact elastic one (an elastic run and the
+                    // intact points of any run keep their exact stiffness)
+                    let d = &p.response.tangent;
+                    let intact = p.response.regime == Regime::Elastic && d[(0, 0)] == kn && d[(1, 1)] == ks;
+                    let kg = if intact {
+                        r.transpose() * d * r * w
+                    } else {
+                        r.transpose() * (d + floor) * r * w
+                    };
                     let pos = &self.iface_pos[i][k];
                     // block signs [[+, −], [−, +]] over (a, b), times the direction cosines of the DOFs
                     let sc = scales(model, point_dofs(a, b));

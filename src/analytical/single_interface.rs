@@ -234,9 +234,11 @@ mod tests {
         for sh in Softening::ALL {
             let p = params(|s| s.softening = sh);
             assert_eq!(mode_i_peak(&p).0, 2e6);
+            // GfI plus the energy of the rounded end of the tension law (0 for the exponential)
+            let expected = 20.0 + p.tension_rounding_energy();
             assert!(
-                (mode_i_work(&p) - 20.0).abs() < 1e-9 * 20.0,
-                "{sh:?}: {}",
+                (mode_i_work(&p) - expected).abs() < 1e-9 * 20.0,
+                "{sh:?}: {} vs {expected}",
                 mode_i_work(&p)
             );
         }
