@@ -1,0 +1,594 @@
+//! The paper's applications on coarse meshes, end to end (issue 6): `cases/brazilian.toml` and
+//! `cases/ucs.toml` (bonded platens) remeshed by gmsh (must be on PATH) and run through `czfem::run::run`
+//! exactly as `czfem run CASE --size H` does, outputs included.
+//!
+//! Sizes: the disc at h = 4 mm (404 triangles, 584 interfaces), the UCS specimen at h = 6 mm (399 triangles,
+//! 571 interfaces). These are the sizes of the tried ones (disc 2.5, 3, 3.5, 4 mm; UCS 5, 6, 7, 8 mm) that
+//! go furthest past the peak; see docs/results_ucs.md for what each reached.
+//!
+//! Three runs are made once, concurrently (one rayon thread each), and shared by the tests: the disc twice
+//! (determinism) and the UCS once. Checked:
+//!
+//! - Brazilian: the run completes, the load traced down to 20 % of the peak; 2P/(πDt) within 0.7–1.3 σt0;
+//!   the first fully cracked interfaces lie in the central third of the loaded diameter (|y| < D/6) and
+//!   near it (|x| < D/10); at the end a connected set of fully cracked interfaces (linked through shared
+//!   mesh nodes) runs from y ≥ +0.75 R to y ≤ −0.75 R, its part within |y| ≤ R/2 inside |x| < R/5; the
+//!   energy imbalance stays below 1 % at every step; the second run gives the same summary.json (timing and
+//!   memory fields aside) and the same path.csv.
+//! - UCS: P/(Wt) ≥ 3 × the coarse Brazilian strength; the stiffness lost to the interfaces within model.md's
+//!   compliance estimate, with the tolerance stated at the test; the effective modulus consistent with it;
+//!   the run completes to 20 % of the peak; at the peak more fully cracked interfaces are tension-dominated
+//!   than shear-dominated.
+//!
+//! Status at commit 37b5262 (docs/results_ucs.md): four tests fail, because of the solver or of the model.
+//! - `brazilian_post_peak_is_traced_to_20_percent_of_the_peak`: the disc stops at step 485 with the load at
+//!   40 % of the peak ("could not be completed by any control mode after 56 attempts").
+//! - `brazilian_main_crack_joins_the_jaws`: that stop leaves a crack from −0.59 R to +0.50 R.
+//! - `ucs_post_peak_is_traced_to_20_percent_of_the_peak`: the UCS stops at step 142 at 86 % of the peak.
+//! - `ucs_tension_cracks_dominate_before_the_peak`: no interface is fully cracked at the peak (0 against 0).
+//!   Of the 16 softening ones, 14 are shear-dominated.
+
+use czfem::case::Case;
+use czfem::mesh::LacedMesh;
+use czfem::output::pvd::step_file_name;
+use czfem::run::{run, specimen_size, RunOptions, RunResult};
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+use std::time::Instant;
+
+/// Element size of the coarse disc and of the coarse UCS specimen (m).
+const BRAZILIAN_SIZE: f64 = 4e-3;
+const UCS_SIZE: f64 = 6e-3;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// One finished run: the case, the library's result and the output folder.
+struct Coarse {
+    case: Case,
+    result: RunResult,
+    wall_s: f64,
+}
+
+impl Coarse {
+    fn dir(&self) -> &Path {
+        &self.result.out_dir
+    }
+}
+
+struct Runs {
+    brazilian: Coarse,
+    brazilian_again: Coarse,
+    ucs: Coarse,
+}
+
+/// Runs `case_file` at `size` into `CARGO_TARGET_TMPDIR/applications/<tag>` on a one-thread rayon pool.
+fn coarse_run(case_file: &str, size: f64, tag: &str) -> Coarse {
+    let case = Case::load(&root().join(case_file))
+        .unwrap_or_else(|e| panic!("{case_file} does not load: {e}"));
+    let out_dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("applications")
+        .join(tag);
+    if out_dir.exists() {
+        std::fs::remove_dir_all(&out_dir)
+            .unwrap_or_else(|e| panic!("cannot clear {}: {e}", out_dir.display()));
+    }
+    let options = RunOptions {
+        out_dir: Some(out_dir),
+        size: Some(size),
+        seed: None,
+        quiet: true,
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("rayon pool");
+    let started = Instant::now();
+    let result = pool
+        .install(|| run(&case, &options))
+        .unwrap_or_else(|e| panic!("{case_file} at h = {size} m did not run: {e}"));
+    let wall_s = started.elapsed().as_secs_f64();
+    let s = &result.summary;
+    eprintln!(
+        "{tag}: h = {size} m, {} triangles, {} interfaces, {} steps, peak {:.6e} N at step {}, status \
+         `{}`, {wall_s:.1} s",
+        s.triangles, s.interfaces, s.steps, s.peak_load_N, s.peak_step, s.status
+    );
+    Coarse {
+        case,
+        result,
+        wall_s,
+    }
+}
+
+/// The three runs, made once per test process, concurrently.
+fn runs() -> &'static Runs {
+    static RUNS: OnceLock<Runs> = OnceLock::new();
+    RUNS.get_or_init(|| {
+        if let Err(e) = czfem::mesh::gmsh_version() {
+            panic!("these tests need the gmsh command on PATH: {e}");
+        }
+        std::thread::scope(|s| {
+            let a = s.spawn(|| coarse_run("cases/brazilian.toml", BRAZILIAN_SIZE, "brazilian"));
+            let b =
+                s.spawn(|| coarse_run("cases/brazilian.toml", BRAZILIAN_SIZE, "brazilian_again"));
+            let u = s.spawn(|| coarse_run("cases/ucs.toml", UCS_SIZE, "ucs"));
+            let join = |h: std::thread::ScopedJoinHandle<'_, Coarse>| {
+                h.join().unwrap_or_else(|_| panic!("a coarse run panicked"))
+            };
+            Runs {
+                brazilian: join(a),
+                brazilian_again: join(b),
+                ucs: join(u),
+            }
+        })
+    })
+}
+
+/// The (only) material's tensile strength σt0 (Pa), Young's modulus and Poisson's ratio.
+fn material(case: &Case) -> (f64, f64, f64) {
+    let m = case.materials.values().next().expect("a material");
+    let c = m.cohesive.as_ref().expect("a cohesive law");
+    (c.sigma_t0, m.young, m.poisson)
+}
+
+/// The load of the last step as a fraction of the peak load.
+fn final_load_fraction(r: &Coarse) -> f64 {
+    let last = r.result.outcome.records.last().expect("records");
+    last.load_n / r.result.summary.peak_load_N
+}
+
+/// Asserts that the run completed and traced the post-peak branch down to the stop rule's 20 % of the peak.
+fn assert_post_peak_traced(name: &str, r: &Coarse) {
+    let s = &r.result.summary;
+    let records = &r.result.outcome.records;
+    let fraction = final_load_fraction(r);
+    eprintln!(
+        "{name}: status `{}`, {} steps, peak at step {}, final load {:.1} % of the peak",
+        s.status,
+        s.steps,
+        s.peak_step,
+        100.0 * fraction
+    );
+    assert_eq!(
+        s.status,
+        "completed",
+        "{name}: the run stopped at step {} with the load at {:.1} % of the peak (peak at step {})",
+        s.steps,
+        100.0 * fraction,
+        s.peak_step
+    );
+    assert!(
+        s.peak_step + 1 < records.len(),
+        "{name}: no step after the peak"
+    );
+    assert!(
+        fraction < 0.2,
+        "{name}: completed with the load still at {:.1} % of the peak",
+        100.0 * fraction
+    );
+}
+
+/// Cell array `name` (one component, Float64) of a raw-appended VTU written by czfem: every cell, triangles
+/// first, then the interface quads in interface order.
+fn vtu_cell_array(path: &Path, name: &str) -> Vec<f64> {
+    let bytes =
+        std::fs::read(path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+    let find = |hay: &[u8], needle: &[u8], from: usize| {
+        hay[from..]
+            .windows(needle.len())
+            .position(|w| w == needle)
+            .map(|p| p + from)
+    };
+    let appended = find(&bytes, b"<AppendedData encoding=\"raw\">", 0)
+        .unwrap_or_else(|| panic!("{}: no raw appended data", path.display()));
+    let header = std::str::from_utf8(&bytes[..appended]).expect("XML header is UTF-8");
+    let element = header
+        .lines()
+        .find(|l| l.contains(&format!("Name=\"{name}\"")))
+        .unwrap_or_else(|| panic!("{}: no array `{name}`", path.display()));
+    assert!(
+        element.contains("type=\"Float64\"") && element.contains("NumberOfComponents=\"1\""),
+        "{}: `{name}` is not a one-component Float64 array: {element}",
+        path.display()
+    );
+    let offset: usize = element
+        .split("offset=\"")
+        .nth(1)
+        .and_then(|r| r.split('"').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("{}: no offset in {element}", path.display()));
+    let cells: usize = header
+        .split("NumberOfCells=\"")
+        .nth(1)
+        .and_then(|r| r.split('"').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("{}: no NumberOfCells", path.display()));
+    let underscore = find(&bytes, b"_", appended).expect("appended data marker") + 1;
+    let start = underscore + offset;
+    let len = u64::from_le_bytes(bytes[start..start + 8].try_into().unwrap()) as usize;
+    assert_eq!(len, 8 * cells, "{}: `{name}` byte count", path.display());
+    bytes[start + 8..start + 8 + len]
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+        .collect()
+}
+
+/// The `mode` code (0, ±1, ±2) of every interface at `step`, from the run's VTU.
+fn interface_modes(r: &Coarse, step: usize) -> Vec<f64> {
+    let mesh = &r.result.model.mesh;
+    let all = vtu_cell_array(&r.dir().join(step_file_name(step)), "mode");
+    assert_eq!(all.len(), mesh.triangles.len() + mesh.interfaces.len());
+    all[mesh.triangles.len()..].to_vec()
+}
+
+/// Coordinates of the original (unlaced) nodes (m).
+fn original_coords(mesh: &LacedMesh) -> Vec<[f64; 2]> {
+    let mut xy = vec![[f64::NAN; 2]; mesh.original_nodes];
+    for (copy, &parent) in mesh.parent_node.iter().enumerate() {
+        xy[parent] = mesh.coords[copy];
+    }
+    xy
+}
+
+fn find_root(parent: &mut [usize], mut i: usize) -> usize {
+    while parent[i] != i {
+        parent[i] = parent[parent[i]];
+        i = parent[i];
+    }
+    i
+}
+
+/// Connected sets of the interfaces `ids`: two interfaces are linked when their parent edges share a mesh
+/// node, so a set is a continuous crack line (possibly branched).
+fn crack_components(mesh: &LacedMesh, ids: &[usize]) -> Vec<Vec<usize>> {
+    let mut parent: Vec<usize> = (0..mesh.original_nodes).collect();
+    for &i in ids {
+        let [p, q] = mesh.interfaces[i].parent_edge;
+        let (rp, rq) = (find_root(&mut parent, p), find_root(&mut parent, q));
+        parent[rp] = rq;
+    }
+    let mut by_root: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
+    for &i in ids {
+        let r = find_root(&mut parent, mesh.interfaces[i].parent_edge[0]);
+        by_root.entry(r).or_default().push(i);
+    }
+    by_root.into_values().collect()
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Brazilian disc
+
+#[test]
+fn brazilian_post_peak_is_traced_to_20_percent_of_the_peak() {
+    assert_post_peak_traced("brazilian", &runs().brazilian);
+}
+
+#[test]
+fn brazilian_strength_is_near_the_tensile_strength() {
+    let r = &runs().brazilian;
+    let s = &r.result.summary;
+    let (sigma_t0, _, _) = material(&r.case);
+    let (d, _) = specimen_size(&r.case, &r.result.model);
+    let t = r.result.model.thickness;
+    let expected = 2.0 * s.peak_load_N / (std::f64::consts::PI * d * t);
+    let strength = s.brazilian_strength_Pa.expect("brazilian_strength_Pa");
+    eprintln!(
+        "brazilian: P_max = {:.1} N, D = {d} m, t = {t} m, 2P/(πDt) = {:.4} MPa = {:.3} σt0",
+        s.peak_load_N,
+        strength / 1e6,
+        strength / sigma_t0
+    );
+    assert!(
+        (strength - expected).abs() <= 1e-12 * expected,
+        "summary {strength} Pa against 2P/(πDt) = {expected} Pa"
+    );
+    assert!(
+        (0.7..=1.3).contains(&(strength / sigma_t0)),
+        "2P/(πDt) = {:.3} σt0 lies outside 0.7–1.3 σt0",
+        strength / sigma_t0
+    );
+}
+
+/// Criterion: every one of the first fully cracked interfaces (those of the first step with any) has its
+/// midpoint in the central third of the loaded diameter, |y| < D/6, and within |x| < D/10 of it (the
+/// seeded strength scatter and a 4 mm mesh put the crack up to about one element off the axis).
+#[test]
+fn brazilian_first_full_cracks_lie_in_the_central_third() {
+    let r = &runs().brazilian;
+    let (d, _) = specimen_size(&r.case, &r.result.model);
+    let first = r
+        .result
+        .summary
+        .first_full_crack
+        .as_ref()
+        .expect("no interface cracked fully");
+    let positions = &r.result.outcome.first_full_crack_positions;
+    eprintln!(
+        "brazilian: first full crack at step {} (load {:.1} N, {:.1} % of the peak), {} interface(s) at {:?} mm",
+        first.step,
+        first.load_n,
+        100.0 * first.load_n / r.result.summary.peak_load_N,
+        positions.len(),
+        positions
+            .iter()
+            .map(|p| [1e3 * p[0], 1e3 * p[1]])
+            .collect::<Vec<_>>()
+    );
+    assert_eq!(positions.len(), first.interfaces);
+    assert!(!positions.is_empty());
+    for p in positions {
+        assert!(
+            p[1].abs() < d / 6.0 && p[0].abs() < d / 10.0,
+            "first full crack at ({:.2}, {:.2}) mm: outside |y| < D/6 = {:.2} mm, |x| < D/10 = {:.2} mm",
+            1e3 * p[0],
+            1e3 * p[1],
+            1e3 * d / 6.0,
+            1e3 * d / 10.0
+        );
+    }
+}
+
+/// Criterion: at the last step, the fully cracked interfaces (`mode` = ±2 in the last VTU) contain a
+/// connected set (interfaces linked through shared mesh nodes) whose nodes reach y ≥ +0.75 R and
+/// y ≤ −0.75 R (the crack may stop short of the jaws by their compressed wedges, h = 4 mm ≈ 0.16 R), and
+/// whose interfaces within |y| ≤ R/2 all lie within |x| < R/5: a diametral split, not edge spalling.
+#[test]
+fn brazilian_main_crack_joins_the_jaws() {
+    let r = &runs().brazilian;
+    let mesh = &r.result.model.mesh;
+    let (d, _) = specimen_size(&r.case, &r.result.model);
+    let radius = d / 2.0;
+    let last = r.result.outcome.records.last().expect("records");
+    let modes = interface_modes(r, last.step);
+    let cracked: Vec<usize> = (0..modes.len())
+        .filter(|&i| modes[i].abs() == 2.0)
+        .collect();
+    assert_eq!(
+        cracked.len(),
+        last.cracked_interfaces,
+        "VTU cracked count against path.csv"
+    );
+    let xy = original_coords(mesh);
+    let mid = |i: usize| {
+        let [p, q] = mesh.interfaces[i].parent_edge;
+        [0.5 * (xy[p][0] + xy[q][0]), 0.5 * (xy[p][1] + xy[q][1])]
+    };
+    let components = crack_components(mesh, &cracked);
+    // The set reaching furthest along y.
+    let span = |c: &Vec<usize>| {
+        let ys = c
+            .iter()
+            .flat_map(|&i| mesh.interfaces[i].parent_edge.map(|n| xy[n][1]));
+        ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), y| {
+            (lo.min(y), hi.max(y))
+        })
+    };
+    let main = components
+        .iter()
+        .max_by(|a, b| {
+            let (sa, sb) = (span(a), span(b));
+            (sa.1 - sa.0).total_cmp(&(sb.1 - sb.0))
+        })
+        .expect("no fully cracked interface at the last step");
+    let (lo, hi) = span(main);
+    let off_axis = main
+        .iter()
+        .map(|&i| mid(i))
+        .filter(|m| m[1].abs() <= radius / 2.0)
+        .map(|m| m[0].abs())
+        .fold(0.0, f64::max);
+    eprintln!(
+        "brazilian: last step {}: {} fully cracked interfaces in {} connected set(s); the longest has {} \
+         interfaces from y = {:.2} to {:.2} mm ({:.2} R to {:.2} R), |x| ≤ {:.2} mm within |y| ≤ R/2",
+        last.step,
+        cracked.len(),
+        components.len(),
+        main.len(),
+        1e3 * lo,
+        1e3 * hi,
+        lo / radius,
+        hi / radius,
+        1e3 * off_axis
+    );
+    assert!(
+        hi >= 0.75 * radius && lo <= -0.75 * radius,
+        "the longest connected crack spans y = {:.2} R … {:.2} R, not ±0.75 R",
+        lo / radius,
+        hi / radius
+    );
+    assert!(
+        off_axis < radius / 5.0,
+        "the main crack lies {:.2} mm off the loaded diameter within |y| ≤ R/2 (limit R/5)",
+        1e3 * off_axis
+    );
+}
+
+#[test]
+fn brazilian_energy_balance_holds_at_every_step() {
+    let r = &runs().brazilian;
+    let records = &r.result.outcome.records;
+    let (worst, at) = records
+        .iter()
+        .map(|rec| (rec.energy_imbalance_rel.abs(), rec.step))
+        .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a });
+    eprintln!(
+        "brazilian: largest |energy imbalance| {worst:.3e} at step {at} of {}",
+        records.len() - 1
+    );
+    assert!(records.len() > 1, "no step");
+    assert_eq!(worst, r.result.summary.energy_imbalance_max_rel);
+    assert!(
+        worst < 0.01,
+        "energy imbalance {worst:.3e} at step {at} exceeds 1 %"
+    );
+}
+
+/// The second run of the same case at the same size writes the same summary.json, except the timing fields
+/// and the peak memory (the resident memory of this test process, shared by concurrent runs), and a
+/// byte-identical path.csv.
+#[test]
+fn brazilian_run_is_deterministic() {
+    let runs = runs();
+    let read = |r: &Coarse| {
+        let text = std::fs::read_to_string(r.dir().join("summary.json")).expect("summary.json");
+        let mut v: serde_json::Value = serde_json::from_str(&text).expect("summary JSON");
+        let map = v.as_object_mut().expect("object");
+        for key in [
+            "wall_s",
+            "assembly_s",
+            "factorisation_s",
+            "peak_memory_bytes",
+        ] {
+            assert!(map.remove(key).is_some(), "summary.json has no `{key}`");
+        }
+        v
+    };
+    let (a, b) = (read(&runs.brazilian), read(&runs.brazilian_again));
+    let differing: Vec<&String> = a
+        .as_object()
+        .unwrap()
+        .iter()
+        .filter(|(k, v)| b.get(k.as_str()) != Some(v))
+        .map(|(k, _)| k)
+        .collect();
+    eprintln!(
+        "brazilian: two runs, {:.1} s and {:.1} s; differing summary fields: {differing:?}",
+        runs.brazilian.wall_s, runs.brazilian_again.wall_s
+    );
+    assert!(
+        differing.is_empty(),
+        "summary.json differs in {differing:?}"
+    );
+    assert_eq!(a, b);
+    let csv = |r: &Coarse| std::fs::read(r.dir().join("path.csv")).expect("path.csv");
+    assert!(
+        csv(&runs.brazilian) == csv(&runs.brazilian_again),
+        "path.csv differs between the two runs"
+    );
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Uniaxial compression, bonded platens
+
+#[test]
+fn ucs_strength_is_at_least_three_brazilian_strengths() {
+    let runs = runs();
+    let s = &runs.ucs.result.summary;
+    let ucs = s.ucs_Pa.expect("ucs_Pa");
+    let (w, _) = specimen_size(&runs.ucs.case, &runs.ucs.result.model);
+    let expected = s.peak_load_N / (w * runs.ucs.result.model.thickness);
+    let bz = runs
+        .brazilian
+        .result
+        .summary
+        .brazilian_strength_Pa
+        .expect("brazilian_strength_Pa");
+    eprintln!(
+        "ucs: P_max = {:.4e} N/m, UCS = {:.3} MPa; Brazilian {:.4} MPa; ratio {:.2}",
+        s.peak_load_N,
+        ucs / 1e6,
+        bz / 1e6,
+        ucs / bz
+    );
+    assert!((ucs - expected).abs() <= 1e-12 * expected);
+    assert!(ucs >= 3.0 * bz, "UCS/Brazilian = {:.2} < 3", ucs / bz);
+}
+
+/// model.md estimates the stiffness an all-edge mesh keeps as 1/(1 + √3/α), i.e. an artificial compliance
+/// c = E/E_eff − 1 = √3/α. validation/README.md measures more: c·α = 2.23 on the disc, 2.36 on a gmsh block
+/// and 2.65 on the structured anti-diagonal pattern, because the estimate treats k_s = αG/h like k_n. So the
+/// measured stiffness ratio must lie at or below the estimate, and its compliance at most 1.6 × √3/α (the
+/// structured pattern, the largest documented, is 1.53 ×). The effective modulus k H/(W t) divided by that
+/// ratio is the continuum's: at least E' = E/(1 − ν²) (plane strain; the bonded ends only stiffen) and at
+/// most 5 % above it (H/W = 2).
+#[test]
+fn ucs_modulus_matches_the_compliance_prediction() {
+    let r = &runs().ucs;
+    let s = &r.result.summary;
+    let (_, young, poisson) = material(&r.case);
+    let alpha = s.interface_alpha_max.expect("interface_alpha_max");
+    let predicted = s
+        .predicted_stiffness_fraction_min
+        .expect("predicted stiffness fraction");
+    let ratio = s
+        .stiffness_ratio_to_continuum
+        .expect("stiffness_ratio_to_continuum");
+    let modulus = s.effective_modulus_Pa.expect("effective_modulus_Pa");
+    let plane = young / (1.0 - poisson * poisson);
+    let compliance = 1.0 / ratio - 1.0;
+    let estimate = 3f64.sqrt() / alpha;
+    let lowest = 1.0 / (1.0 + 1.6 * estimate);
+    eprintln!(
+        "ucs: α = {:.3}…{alpha:.3}; stiffness ratio {ratio:.4} (model.md {predicted:.4}, tolerance down to \
+         {lowest:.4}); compliance × α = {:.3} ({:.2} × √3); E_eff = {:.4} GPa = {:.4} E', continuum {:.4} E'",
+        s.interface_alpha_min.unwrap_or(f64::NAN),
+        compliance * alpha,
+        compliance / estimate,
+        modulus / 1e9,
+        modulus / plane,
+        modulus / ratio / plane
+    );
+    assert!(
+        (s.predicted_stiffness_fraction_max.unwrap() - predicted).abs() < 1e-12,
+        "α varies over the interfaces"
+    );
+    assert!(
+        (predicted - 1.0 / (1.0 + estimate)).abs() < 1e-9,
+        "predicted fraction is not 1/(1 + √3/α)"
+    );
+    assert!(
+        ratio <= predicted,
+        "stiffness ratio {ratio:.4} above model.md's estimate {predicted:.4}"
+    );
+    assert!(
+        ratio >= lowest,
+        "stiffness ratio {ratio:.4}: compliance {:.2} × model.md's estimate (limit 1.6)",
+        compliance / estimate
+    );
+    let continuum = modulus / ratio / plane;
+    assert!(
+        (1.0..=1.05).contains(&continuum),
+        "E_eff / ratio = {continuum:.4} E', outside 1–1.05 E'"
+    );
+}
+
+#[test]
+fn ucs_post_peak_is_traced_to_20_percent_of_the_peak() {
+    assert_post_peak_traced("ucs", &runs().ucs);
+}
+
+/// The summary's fully cracked counts at the peak step: tension-dominated (Σκ_n ≥ Σκ_s) must outnumber
+/// shear-dominated ones. The softening interfaces at the peak (from the peak VTU's `mode`) are printed too.
+#[test]
+fn ucs_tension_cracks_dominate_before_the_peak() {
+    let r = &runs().ucs;
+    let s = &r.result.summary;
+    let modes = interface_modes(r, s.peak_step);
+    let count = |code: f64| modes.iter().filter(|&&m| m == code).count();
+    assert_eq!(count(2.0), s.cracked_tension_at_peak);
+    assert_eq!(count(-2.0), s.cracked_shear_at_peak);
+    assert_eq!(
+        count(1.0) + count(-1.0) + count(2.0) + count(-2.0),
+        s.softening_at_peak
+    );
+    eprintln!(
+        "ucs: at the peak (step {}): fully cracked {} tension, {} shear; softening {} tension-dominated, \
+         {} shear-dominated",
+        s.peak_step,
+        s.cracked_tension_at_peak,
+        s.cracked_shear_at_peak,
+        count(1.0),
+        count(-1.0)
+    );
+    assert!(
+        s.cracked_tension_at_peak > s.cracked_shear_at_peak,
+        "at the peak {} tension-dominated against {} shear-dominated fully cracked interfaces (softening: \
+         {} tension-, {} shear-dominated)",
+        s.cracked_tension_at_peak,
+        s.cracked_shear_at_peak,
+        count(1.0),
+        count(-1.0)
+    );
+}
