@@ -459,11 +459,6 @@ pub struct ControlSpec {
     /// `summary.json` as `loosely_converged_steps`).
     #[serde(default = "default_loose_tolerance")]
     pub loose_tolerance: f64,
-    /// Last-resort relative tolerance: when a step cannot be completed by any control mode at
-    /// `loose_tolerance`, it is retried once accepting stagnation below this (the force tolerance of common
-    /// commercial codes is 5e-3); such steps are counted in `summary.json` (`last_resort_steps`). 0 disables.
-    #[serde(default = "default_last_resort_tolerance")]
-    pub last_resort_tolerance: f64,
     /// Force floor as a fraction of the running peak reaction (absolute floor of the residual test).
     #[serde(default = "default_force_floor")]
     pub force_floor: f64,
@@ -491,9 +486,6 @@ fn default_tolerance() -> f64 {
 }
 fn default_loose_tolerance() -> f64 {
     1e-4
-}
-fn default_last_resort_tolerance() -> f64 {
-    5e-3
 }
 fn default_force_floor() -> f64 {
     1e-3
@@ -523,7 +515,6 @@ impl Default for ControlSpec {
             initial_increment: None,
             tolerance: default_tolerance(),
             loose_tolerance: default_loose_tolerance(),
-            last_resort_tolerance: default_last_resort_tolerance(),
             force_floor: default_force_floor(),
             max_iterations: default_max_iterations(),
             optimal_iterations: default_optimal_iterations(),
@@ -851,12 +842,6 @@ impl Case {
             return Err(self.invalid(
                 "control.loose_tolerance",
                 format!("must lie in (0, 1), got {}", c.loose_tolerance),
-            ));
-        }
-        if !(c.last_resort_tolerance >= 0.0 && c.last_resort_tolerance < 1.0) {
-            return Err(self.invalid(
-                "control.last_resort_tolerance",
-                format!("must lie in [0, 1), got {}", c.last_resort_tolerance),
             ));
         }
         if !(c.force_floor >= 0.0 && c.force_floor < 1.0) {

@@ -204,7 +204,6 @@ pub fn run(case: &Case, options: &RunOptions) -> Result<RunResult, Error> {
     summary.cutbacks = outcome.cutbacks;
     summary.accuracy_rejections = outcome.accuracy_rejections;
     summary.loosely_converged_steps = outcome.loose_steps;
-    summary.last_resort_steps = outcome.last_resort_steps;
     summary.held_elastic_steps = outcome.held_steps;
     summary.held_elastic_points = outcome.held_points;
     summary.nonzeros = writer.nonzeros;

@@ -29,8 +29,6 @@ pub struct Summary {
     pub accuracy_rejections: usize,
     /// Steps accepted on the secondary Newton tolerance (`control.loose_tolerance`).
     pub loosely_converged_steps: usize,
-    /// Steps completed only with the last-resort tolerance (`control.last_resort_tolerance`).
-    pub last_resort_steps: usize,
     /// Steps in which Newton's method held points elastic (they alternated between loading and unloading),
     /// and those point-steps summed (`solver::newton::HOLD_AFTER_FLIPS`).
     pub held_elastic_steps: usize,

@@ -329,11 +329,11 @@ impl<'m> System<'m> {
             history.push(rel);
             if it >= 10 {
                 let old = history[history.len() - 6];
-                if rel > 0.9 * old && loose_ok(rel, &lin) {
-                    return self.converged(state, it, true);
-                }
                 if rel > 0.9 * old && rel > 1e3 * settings.tolerance {
                     return Err(NewtonFailure::Stagnating(rel));
+                }
+                if rel > 0.9 * old && loose_ok(rel, &lin) {
+                    return self.converged(state, it, true);
                 }
             }
             let (df, dr) = self.solve_bordered()?;

@@ -113,8 +113,6 @@ pub struct PathOutcome {
     pub accuracy_rejections: usize,
     /// Steps accepted on the secondary (loose) tolerance.
     pub loose_steps: usize,
-    /// Steps completed only with `control.last_resort_tolerance`.
-    pub last_resort_steps: usize,
     /// Point-steps held elastic by Newton's method (a point alternating between loading and unloading),
     /// summed over the steps, and the number of steps with any.
     pub held_points: usize,
@@ -274,8 +272,6 @@ struct Runner<'m, 'o> {
     cutbacks: usize,
     accuracy_rejections: usize,
     loose_steps: usize,
-    last_resort: bool,
-    last_resort_steps: usize,
     held_points: usize,
     held_steps: usize,
     first_softening: Option<FirstCrack>,
@@ -401,8 +397,6 @@ impl<'m, 'o> Runner<'m, 'o> {
             cutbacks: 0,
             accuracy_rejections: 0,
             loose_steps: 0,
-            last_resort: false,
-            last_resort_steps: 0,
             held_points: 0,
             held_steps: 0,
             first_softening: None,
@@ -423,15 +417,7 @@ impl<'m, 'o> Runner<'m, 'o> {
             tolerance: self.ctl.tolerance,
             force_floor: self.ctl.force_floor * force,
             max_iterations: self.ctl.max_iterations,
-            // (not under load or displacement control: no last resort past a limit point)
-            loose_tolerance: if self.last_resort
-                && matches!(mode, Mode::Indirect | Mode::Dissipation)
-            {
-                self.ctl.last_resort_tolerance
-            } else {
-                self.ctl.loose_tolerance
-            }
-            .max(self.ctl.tolerance),
+            loose_tolerance: self.ctl.loose_tolerance.max(self.ctl.tolerance),
             // Only under the path-following constraints: under load or displacement control a held point
             // could carry the structure past its limit point (tests/path_following.rs shows it on the bar).
             hold_flipping_points: matches!(mode, Mode::Indirect | Mode::Dissipation),
@@ -577,21 +563,6 @@ impl<'m, 'o> Runner<'m, 'o> {
         loop {
             let step = self.records.len();
             attempts += 1;
-            if attempts > 4 * (self.ctl.max_cutbacks + 1) + 12
-                && !self.last_resort
-                && self.ctl.last_resort_tolerance > self.ctl.loose_tolerance
-            {
-                // one more round of attempts accepting stagnation below the last-resort tolerance
-                self.last_resort = true;
-                self.observer.message(&format!(
-                    "step {step}: no control mode converged to {:.0e}; retrying with the last-resort \
-                     tolerance {:.0e}",
-                    self.ctl.loose_tolerance, self.ctl.last_resort_tolerance
-                ));
-                attempts = 1;
-                step_cuts = 0;
-                failures_in_mode = 0;
-            }
             if attempts > 4 * (self.ctl.max_cutbacks + 1) + 12 {
                 let last_load = self.records.last().map_or(0.0, |r| r.load_n);
                 return Ok((
@@ -679,10 +650,6 @@ impl<'m, 'o> Runner<'m, 'o> {
                     if loose {
                         self.loose_steps += 1;
                     }
-                    if self.last_resort {
-                        self.last_resort_steps += 1;
-                        self.last_resort = false;
-                    }
                     if held > 0 {
                         self.held_points += held;
                         self.held_steps += 1;
@@ -732,22 +699,6 @@ impl<'m, 'o> Runner<'m, 'o> {
                             step_cuts = step_cuts.min(self.ctl.max_cutbacks / 2);
                             continue;
                         }
-                    }
-                    if step_cuts > self.ctl.max_cutbacks
-                        && !self.last_resort
-                        && matches!(plan.mode, Mode::Indirect | Mode::Dissipation)
-                        && self.ctl.last_resort_tolerance > self.ctl.loose_tolerance
-                    {
-                        self.last_resort = true;
-                        self.observer.message(&format!(
-                            "step {step}: {} control did not converge to {:.0e}; retrying with the \
-                             last-resort tolerance {:.0e}",
-                            plan.mode.name(),
-                            self.ctl.loose_tolerance,
-                            self.ctl.last_resort_tolerance
-                        ));
-                        step_cuts = 0;
-                        continue;
                     }
                     if step_cuts > self.ctl.max_cutbacks {
                         let last_load = self.records.last().map_or(0.0, |r| r.load_n);
@@ -1048,7 +999,6 @@ impl<'m, 'o> Runner<'m, 'o> {
             cutbacks: self.cutbacks,
             accuracy_rejections: self.accuracy_rejections,
             loose_steps: self.loose_steps,
-            last_resort_steps: self.last_resort_steps,
             held_points: self.held_points,
             held_steps: self.held_steps,
             mode_switches: self.mode_switches,
