@@ -364,7 +364,8 @@ impl Assembler {
                     // the floor only where the tangent is not the intact elastic one (an elastic run and the
                     // intact points of any run keep their exact stiffness)
                     let d = &p.response.tangent;
-                    let intact = p.response.regime == Regime::Elastic && d[(0, 0)] == kn && d[(1, 1)] == ks;
+                    let intact =
+                        p.response.regime == Regime::Elastic && d[(0, 0)] == kn && d[(1, 1)] == ks;
                     let kg = if intact {
                         r.transpose() * d * r * w
                     } else {

@@ -164,6 +164,9 @@ impl Sizes {
     }
 }
 
+/// Window of the stall stop rule ([`Runner::stalled`]).
+pub const STALL_STEPS: usize = 50;
+
 /// Targets of the controlled quantity visited in order (cyclic loading).
 struct Schedule {
     targets: Vec<f64>,
@@ -675,6 +678,9 @@ impl<'m, 'o> Runner<'m, 'o> {
                         self.observer.message(&reason);
                         return Ok(("completed".into(), true));
                     }
+                    if let Some(reason) = self.stalled() {
+                        return Ok((format!("stopped: {reason}"), false));
+                    }
                     if self.auto {
                         self.switch_after_success(step_dissipation, inelastic);
                     }
@@ -894,6 +900,48 @@ impl<'m, 'o> Runner<'m, 'o> {
             }
         }
         None
+    }
+
+    /// The path has stalled when the last [`STALL_STEPS`] steps changed neither the load, nor the platen
+    /// displacement, nor the monitor, nor the dissipated energy by more than 1e-9 (relative to the peak load
+    /// and the largest magnitudes seen): steps shrinking geometrically without getting anywhere.
+    fn stalled(&self) -> Option<String> {
+        let n = self.records.len();
+        if n <= STALL_STEPS {
+            return None;
+        }
+        let window = &self.records[n - STALL_STEPS - 1..];
+        let spread = |f: &dyn Fn(&StepRecord) -> f64| {
+            let (lo, hi) = window
+                .iter()
+                .map(f)
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                    (a.min(v), b.max(v))
+                });
+            hi - lo
+        };
+        let scale = |f: &dyn Fn(&StepRecord) -> f64| {
+            self.records
+                .iter()
+                .map(|r| f(r).abs())
+                .fold(0.0, f64::max)
+                .max(f64::MIN_POSITIVE)
+        };
+        let quiet = |f: &dyn Fn(&StepRecord) -> f64| spread(f) <= 1e-9 * scale(f);
+        if quiet(&|r| r.load_n)
+            && quiet(&|r| r.platen_disp_m)
+            && quiet(&|r| r.monitor_m)
+            && quiet(&|r| r.dissipated_j)
+        {
+            let last = &self.records[n - 1];
+            Some(format!(
+                "stalled: the last {STALL_STEPS} steps changed neither load, displacement, monitor nor \
+                 dissipation by 1e-9 (step {}, load {:.6e} N, last increment {:.3e})",
+                last.step, last.load_n, last.step_size
+            ))
+        } else {
+            None
+        }
     }
 
     fn fallback(&self) -> Mode {
