@@ -211,10 +211,18 @@ fn dispatch(command: Command) -> Result<()> {
                 );
             })?;
             println!("{}", czfem::study::summary_table(&rows));
-            println!(
-                "wrote {}/convergence.csv and convergence.png",
-                out.display()
-            );
+            // The figure is not written when no run counts (none passed its peak or completed).
+            if out.join("convergence.png").is_file() {
+                println!(
+                    "wrote {}/convergence.csv and convergence.png",
+                    out.display()
+                );
+            } else {
+                println!(
+                    "wrote {}/convergence.csv (no convergence.png: no run passed its peak or completed)",
+                    out.display()
+                );
+            }
             Ok(())
         }
         Command::Bench { sizes, repeats } => {
