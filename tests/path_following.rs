@@ -915,8 +915,8 @@ fn rejected_steps_leave_no_trace() {
     );
 }
 
-/// Forced cut-backs in the middle of the multi-crack run: with max_iterations = 6 every step that needs more
-/// iterations fails and is cut. The steps before the first cut are bit-identical to the default run; the run
+/// Forced cut-backs in the middle of the multi-crack run: with max_iterations = 6 a step that needs more
+/// iterations fails and is cut (unless it is accepted on the loose tolerance at iteration 6). The steps before the first cut are bit-identical to the default run; the run
 /// goes on from the committed state with records intact and the ledger closed.
 #[test]
 fn forced_cut_backs_keep_the_steps_before_the_cut() {
@@ -940,9 +940,16 @@ fn forced_cut_backs_keep_the_steps_before_the_cut() {
         .iter()
         .find(|m| m.contains("failed"))
         .unwrap_or_else(|| panic!("{}: no failed attempt", a.tag));
+    // The first step needing more than 6 iterations either fails there or is accepted on the loose tolerance
+    // at iteration 6 (then a later step fails); no failure can come earlier.
+    let first_failed: usize = cut
+        .strip_prefix("step ")
+        .and_then(|r| r.split(':').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("{}: unreadable message `{cut}`", a.tag));
     assert!(
-        cut.starts_with(&format!("step {k}:")),
-        "{}: first failure `{cut}`, expected at step {k}",
+        first_failed >= k,
+        "{}: first failure `{cut}` before step {k}",
         a.tag
     );
     assert_same_steps(&a, &b, 0..k);
