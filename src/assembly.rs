@@ -36,6 +36,18 @@ pub enum AssemblyError {
     Pattern(#[from] SolveError),
 }
 
+/// How [`Assembler::update_points`] evaluates the law.
+#[derive(Clone, Copy, Debug)]
+pub enum PointRule<'a> {
+    /// The implicit update at every point.
+    Implicit,
+    /// The implicit update, except the flagged points take the elastic branch whatever their yield value
+    /// (see `solver::newton`).
+    Held(&'a [[bool; 2]]),
+    /// IMPL-EX: every point's traction for its prescribed (extrapolated) inelastic increment (m).
+    Extrapolated(&'a [[Vector2<f64>; 2]]),
+}
+
 /// The converged (or trial) response of one interface integration point.
 #[derive(Clone, Copy, Debug)]
 pub struct PointResult {
@@ -44,7 +56,7 @@ pub struct PointResult {
     /// Local jump `(u_n, u_s)` (m).
     pub jump: Vector2<f64>,
     /// Yield value of the trial (Pa) when the point was held elastic ([`Assembler::update_points`]'s
-    /// `held`), else 0. Positive: the traction lies outside the strength surface by that much.
+    /// `PointRule::Held`), else 0. Positive: the traction lies outside the strength surface by that much.
     pub overshoot: f64,
 }
 
@@ -274,15 +286,14 @@ impl Assembler {
     }
 
     /// Evaluates every interface point for the full node-DOF displacements `u` from the committed states,
-    /// writing the trial results into `points`. Points flagged in `held` take the elastic branch whatever
-    /// their yield value (see `solver::newton`). Parallel over interfaces.
+    /// writing the trial results into `points` by `rule`. Parallel over interfaces.
     pub fn update_points(
         &self,
         model: &Model,
         committed: &[[GbkState; 2]],
         u: &[f64],
         points: &mut [[PointResult; 2]],
-        held: Option<&[[bool; 2]]>,
+        rule: PointRule<'_>,
     ) -> Result<(), AssemblyError> {
         points.par_iter_mut().enumerate().try_for_each(|(i, out)| {
             let f = &model.mesh.interfaces[i];
@@ -297,7 +308,16 @@ impl Assembler {
                     point: k,
                     source,
                 };
-                out[k] = if held.is_some_and(|h| h[i][k]) {
+                out[k] = if let PointRule::Extrapolated(du) = rule {
+                    let response = model.laws[i]
+                        .extrapolated(&committed[i][k], jump, du[i][k])
+                        .map_err(law_error)?;
+                    PointResult {
+                        response,
+                        jump,
+                        overshoot: 0.0,
+                    }
+                } else if matches!(rule, PointRule::Held(h) if h[i][k]) {
                     let (response, overshoot) = model.laws[i]
                         .held_elastic(&committed[i][k], jump)
                         .map_err(law_error)?;

@@ -14,7 +14,7 @@
 //! `if let Some(code) = czfem::bench::child_entry() { return code; }`; [`measure`] is the in-process
 //! child side.
 
-use crate::assembly::{Assembler, AssemblyError, PointResult};
+use crate::assembly::{Assembler, AssemblyError, PointResult, PointRule};
 use crate::case::{Case, CaseError};
 use crate::law::gbk::GbkState;
 use crate::linsolve::{LuSolver, Method, SolveError};
@@ -276,7 +276,7 @@ pub fn measure(h: f64, repeats: usize, method: Method) -> Result<BenchRow, Bench
     let mut values = vec![0.0; assembler.nnz()];
     for _ in 0..repeats {
         let t = Instant::now();
-        assembler.update_points(&model, &committed, &u, &mut points, None)?;
+        assembler.update_points(&model, &committed, &u, &mut points, PointRule::Implicit)?;
         assembler.assemble(&model, &u, &points, &mut f_full, Some(&mut values));
         assembly_t.push(t.elapsed().as_secs_f64());
     }

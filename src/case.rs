@@ -479,6 +479,11 @@ pub struct ControlSpec {
     /// first order; this bounds the accumulated imbalance to about this fraction of the dissipated energy).
     #[serde(default = "default_energy_tolerance")]
     pub energy_tolerance: f64,
+    /// Rescue steps: when Newton's method fails at a step (8 attempts) or the path creeps (10 steps without
+    /// progress), take one IMPL-EX step instead of stopping (`solver::path::RESCUE_AFTER_ATTEMPTS`). Off by
+    /// default: a rescue step is first-order accurate and its imbalance enters the energy ledger.
+    #[serde(default)]
+    pub rescue: bool,
 }
 
 fn default_tolerance() -> f64 {
@@ -521,6 +526,7 @@ impl Default for ControlSpec {
             max_cutbacks: default_max_cutbacks(),
             dissipation_threshold: None,
             energy_tolerance: default_energy_tolerance(),
+            rescue: false,
         }
     }
 }

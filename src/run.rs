@@ -206,6 +206,7 @@ pub fn run(case: &Case, options: &RunOptions) -> Result<RunResult, Error> {
     summary.loosely_converged_steps = outcome.loose_steps;
     summary.held_elastic_steps = outcome.held_steps;
     summary.held_elastic_points = outcome.held_points;
+    summary.rescue_steps = outcome.rescue_steps.clone();
     summary.nonzeros = writer.nonzeros;
     summary.factorisations = writer.factorisations;
     summary.assembly_s = writer.assembly_s;

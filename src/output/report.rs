@@ -22,6 +22,13 @@ pub fn final_report(r: &RunResult) -> String {
         s.newton_iterations as f64 / s.steps.max(1) as f64,
         s.cutbacks
     );
+    if let (Some(first), Some(last)) = (s.rescue_steps.first(), s.rescue_steps.last()) {
+        let _ = writeln!(
+            t,
+            "  rescue      {} rescue steps (IMPL-EX), steps {first}–{last}",
+            s.rescue_steps.len()
+        );
+    }
     let _ = writeln!(
         t,
         "  peak load   {:.6e} N at step {}",

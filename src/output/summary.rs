@@ -33,6 +33,8 @@ pub struct Summary {
     /// and those point-steps summed (`solver::newton::HOLD_AFTER_FLIPS`).
     pub held_elastic_steps: usize,
     pub held_elastic_points: usize,
+    /// Steps taken as rescue steps (IMPL-EX, `control.rescue`), in order.
+    pub rescue_steps: Vec<usize>,
     /// Largest load of the path (N, for the case's thickness).
     pub peak_load_N: f64,
     pub peak_step: usize,

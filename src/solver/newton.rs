@@ -6,10 +6,11 @@
 //! Converged when `‖r‖ ≤ tol · max(‖λ f̂ + f_c‖, F_floor)` and `|g| ≤ tol · scale(g)`.
 
 use super::control::{Constraint, Linearised};
-use crate::assembly::{Assembler, AssemblyError, Energies, PointResult};
+use crate::assembly::{Assembler, AssemblyError, Energies, PointResult, PointRule};
 use crate::law::gbk::{GbkState, Regime};
 use crate::linsolve::{LuSolver, SolveError};
 use crate::model::{InterfaceLaw, Model};
+use nalgebra::Vector2;
 
 /// Why a step's iterations failed (the step is then rolled back and cut).
 #[derive(Debug, thiserror::Error)]
@@ -87,6 +88,10 @@ pub struct System<'m> {
     held: Vec<[bool; 2]>,
     n_held: usize,
     flips: Vec<[u8; 2]>,
+    /// IMPL-EX: when set, every point takes its prescribed inelastic increment (m) instead of the implicit
+    /// update ([`PointRule::Extrapolated`]); see [`Self::implicit_update`].
+    pub extrapolation: Option<Vec<[Vector2<f64>; 2]>>,
+    f_scratch: Vec<f64>,
 }
 
 /// A trial (or converged) state.
@@ -135,6 +140,8 @@ impl<'m> System<'m> {
             held: vec![[false; 2]; model.mesh.interfaces.len()],
             n_held: 0,
             flips: vec![[0; 2]; model.mesh.interfaces.len()],
+            extrapolation: None,
+            f_scratch: vec![0.0; 2 * model.nodes()],
         })
     }
 
@@ -165,9 +172,13 @@ impl<'m> System<'m> {
         let t0 = std::time::Instant::now();
         let model = self.model;
         model.dofs.expand(&state.a, &mut self.u_full);
-        let held = (self.n_held > 0).then_some(self.held.as_slice());
+        let rule = match &self.extrapolation {
+            Some(du) => PointRule::Extrapolated(du),
+            None if self.n_held > 0 => PointRule::Held(&self.held),
+            None => PointRule::Implicit,
+        };
         self.assembler
-            .update_points(model, committed, &self.u_full, &mut state.points, held)?;
+            .update_points(model, committed, &self.u_full, &mut state.points, rule)?;
         if let Some(prev) = previous {
             for (now, before) in state.points.iter_mut().zip(prev) {
                 for (p, q) in now.iter_mut().zip(before) {
@@ -203,6 +214,35 @@ impl<'m> System<'m> {
         }
         self.time_assembly += t0.elapsed().as_secs_f64();
         Ok((rr.sqrt(), ff.sqrt()))
+    }
+
+    /// Replaces the point results and energies of a state converged under IMPL-EX ([`Self::extrapolation`])
+    /// by the implicit update at its jumps: the states and dissipation to commit. The internal force
+    /// `f_full` stays the extrapolated one, which the loads balance (the external work is computed with it).
+    pub fn implicit_update(
+        &mut self,
+        committed: &[[GbkState; 2]],
+        state: &mut State,
+    ) -> Result<(), NewtonFailure> {
+        let t0 = std::time::Instant::now();
+        let model = self.model;
+        model.dofs.expand(&state.a, &mut self.u_full);
+        self.assembler.update_points(
+            model,
+            committed,
+            &self.u_full,
+            &mut state.points,
+            PointRule::Implicit,
+        )?;
+        state.energies = self.assembler.assemble(
+            model,
+            &self.u_full,
+            &state.points,
+            &mut self.f_scratch,
+            None,
+        );
+        self.time_assembly += t0.elapsed().as_secs_f64();
+        Ok(())
     }
 
     /// Factorises the last assembled tangent and solves `K [d_f | d_r] = [f̂ | r]`; returns `(d_f, d_r)`.

@@ -117,6 +117,8 @@ pub struct PathOutcome {
     /// summed over the steps, and the number of steps with any.
     pub held_points: usize,
     pub held_steps: usize,
+    /// Steps taken as rescue steps ([`RESCUE_AFTER_ATTEMPTS`]).
+    pub rescue_steps: Vec<usize>,
     pub mode_switches: Vec<(usize, &'static str, &'static str)>,
     /// Load platen displacement per unit λ of the initial tangent (m), along the platen direction.
     pub initial_platen_rate: Option<f64>,
@@ -163,6 +165,29 @@ impl Sizes {
         }
     }
 }
+
+/// With `control.rescue`: failed attempts at one step after which the next attempt is a rescue step, one
+/// IMPL-EX step (Oliver, Huespe & Cante 2008) under indirect (else displacement) control with the increment
+/// of the last step that made progress, every point carrying that step's inelastic increment again
+/// (elastic-rule tangent, so the step is almost a linear solve); the implicit update at the converged jumps
+/// then commits the states. It moves the path past a state where Newton's method cannot converge (many
+/// points switching between loading and unloading at a bifurcation); the next step is implicit again and
+/// restores equilibrium with the implicit tractions. Its first-order error shows in the energy ledger
+/// ([`RESCUE_ENERGY_FACTOR`], [`RESCUE_MAX_IMBALANCE`]); the steps are listed in `summary.json`
+/// (`rescue_steps`).
+pub const RESCUE_AFTER_ATTEMPTS: usize = 8;
+/// Converged steps without progress (fallback-mode increment ≤ 1e-9 of its value) after which the next
+/// attempt is a rescue step.
+pub const RESCUE_AFTER_CREEP: usize = 10;
+/// Largest relative energy imbalance `(W − S − D)/max(W, S + D)` a rescue step may leave; beyond it the run
+/// stops (the results so far written) rather than go on with an inaccurate path.
+pub const RESCUE_MAX_IMBALANCE: f64 = 1e-2;
+/// When the implicit attempt right after a rescue step fails too, this many steps are rescue steps without
+/// an implicit attempt first (each failed attempt costs up to `max_iterations` factorisations).
+pub const RESCUE_STREAK: usize = 5;
+/// A rescue step is retried smaller (its increment and its prescribed point increments scaled alike) when
+/// its energy imbalance exceeds this multiple of the accuracy control's allowance.
+pub const RESCUE_ENERGY_FACTOR: f64 = 2.5;
 
 /// Window of the stall stop rule ([`Runner::stalled`]).
 pub const STALL_STEPS: usize = 50;
@@ -284,6 +309,20 @@ struct Runner<'m, 'o> {
     mode_switches: Vec<(usize, &'static str, &'static str)>,
     platen_rate: Option<f64>,
     monitor_rate: Option<f64>,
+    /// Inelastic increment (m) of every point in the last committed step.
+    last_inelastic: Vec<[Vector2<f64>; 2]>,
+    /// What a rescue step extrapolates: the point increments and the fallback-mode increment of the last
+    /// inelastic step that made progress (increment > 1e-9 of the controlled value), or of the last rescue.
+    rescue_basis: Option<(Vec<[Vector2<f64>; 2]>, f64)>,
+    /// Converged steps since the last one that made progress.
+    steps_without_progress: usize,
+    /// The next attempt is a rescue step ([`RESCUE_AFTER_ATTEMPTS`], [`RESCUE_AFTER_CREEP`]).
+    rescue_next: bool,
+    /// Steps still to be taken as rescue steps without an implicit attempt first ([`RESCUE_STREAK`]).
+    rescue_holdoff: usize,
+    /// Scale of the next rescue step relative to its basis (cut by the accuracy control).
+    rescue_scale: f64,
+    rescue_steps: Vec<usize>,
 }
 
 /// Runs the path-following analysis of `model`.
@@ -409,6 +448,13 @@ impl<'m, 'o> Runner<'m, 'o> {
             mode_switches: Vec::new(),
             platen_rate: None,
             monitor_rate: None,
+            rescue_next: false,
+            rescue_scale: 1.0,
+            rescue_holdoff: 0,
+            rescue_steps: Vec::new(),
+            rescue_basis: None,
+            steps_without_progress: 0,
+            last_inelastic: vec![[Vector2::zeros(); 2]; model.mesh.interfaces.len()],
         })
     }
 
@@ -585,7 +631,21 @@ impl<'m, 'o> Runner<'m, 'o> {
                     false,
                 ));
             }
-            let plan = self.plan();
+            let rescue = std::mem::take(&mut self.rescue_next) || self.rescue_holdoff > 0;
+            let plan = match rescue.then(|| self.rescue_plan()).flatten() {
+                Some(plan) => {
+                    if plan.mode != self.mode {
+                        self.switch_to(plan.mode, step, "for a rescue step");
+                    }
+                    self.observer.message(&format!(
+                        "step {step}: rescue step (IMPL-EX) under {} control, increment {:.3e}",
+                        plan.mode.name(),
+                        plan.size
+                    ));
+                    plan
+                }
+                None => self.plan(),
+            };
             let start = self.state.clone();
             let lu_fallback = self.system.lu.lu_fallback();
             let mut trial = self.predictor(&plan);
@@ -606,9 +666,22 @@ impl<'m, 'o> Runner<'m, 'o> {
                 },
             };
             let settings = self.newton_settings(plan.mode);
-            let result =
+            self.system.extrapolation = match &self.rescue_basis {
+                Some((du, _)) if rescue => {
+                    let r = self.rescue_scale;
+                    Some(du.iter().map(|p| [p[0] * r, p[1] * r]).collect())
+                }
+                _ => None,
+            };
+            let mut result =
                 self.system
                     .iterate(&self.committed, &start, &mut trial, &constraint, &settings);
+            if self.system.extrapolation.take().is_some() && result.is_ok() {
+                // the states to commit: the implicit update at the converged jumps
+                if let Err(e) = self.system.implicit_update(&self.committed, &mut trial) {
+                    result = Err(e);
+                }
+            }
             match result {
                 Ok(Converged {
                     iterations,
@@ -629,10 +702,26 @@ impl<'m, 'o> Runner<'m, 'o> {
                             .flatten()
                             .any(|p| p.response.regime != Regime::Elastic);
                     // (elastic steps too: the trapezoid rule is inexact across a contact kink)
+                    // (a rescue step is first-order by construction: RESCUE_ENERGY_FACTOR × the tolerance)
+                    let allowed = if rescue {
+                        RESCUE_ENERGY_FACTOR * allowed
+                    } else {
+                        allowed
+                    };
                     if error.abs() > allowed && accuracy_retries < 12 {
                         accuracy_retries += 1;
                         self.accuracy_rejections += 1;
                         let factor = (0.9 * (allowed / error.abs()).sqrt()).clamp(0.1, 0.7);
+                        if rescue {
+                            self.observer.message(&format!(
+                                "step {step}: rescue step's energy imbalance {error:.3e} J exceeds \
+                                 {allowed:.3e} J; retrying × {factor:.2}"
+                            ));
+                            self.rescue_scale *= factor;
+                            self.rescue_next = true;
+                            self.system.lu.set_lu_fallback(lu_fallback);
+                            continue;
+                        }
                         self.observer.message(&format!(
                             "step {step}: {} control, increment {:.3e} converged but its energy imbalance \
                              {error:.3e} J exceeds {allowed:.3e} J; retrying × {factor:.2}",
@@ -642,6 +731,24 @@ impl<'m, 'o> Runner<'m, 'o> {
                         self.sizes.scale(plan.mode, factor);
                         self.system.lu.set_lu_fallback(lu_fallback);
                         continue;
+                    }
+                    if rescue {
+                        let w = self.ledger.external_work + dw;
+                        let d = self.ledger.dissipated + dd;
+                        let st = stored(&trial);
+                        let imbalance = (w - st - d) / w.abs().max(st + d).max(f64::MIN_POSITIVE);
+                        if imbalance.abs() > RESCUE_MAX_IMBALANCE {
+                            let last_load = self.records.last().map_or(0.0, |r| r.load_n);
+                            return Ok((
+                                format!(
+                                    "stopped: step {step} did not converge, and its rescue step (IMPL-EX) would \
+                                     bring the energy imbalance to {imbalance:.3e} (limit {RESCUE_MAX_IMBALANCE:.0e}) \
+                                     at λ = {:.6e} (load {last_load:.6e} N)",
+                                    self.state.lambda
+                                ),
+                                false,
+                            ));
+                        }
                     }
                     accuracy_retries = 0;
                     attempts = 0;
@@ -656,6 +763,26 @@ impl<'m, 'o> Runner<'m, 'o> {
                     if held > 0 {
                         self.held_points += held;
                         self.held_steps += 1;
+                    }
+                    if rescue {
+                        self.rescue_holdoff = self.rescue_holdoff.saturating_sub(1);
+                        self.rescue_steps.push(step);
+                        self.rescue_scale = 1.0;
+                        // the next rescue extrapolates this one (never a stale basis)
+                        if let Some((du, inc)) = &mut self.rescue_basis {
+                            du.copy_from_slice(&self.last_inelastic);
+                            *inc = plan.target;
+                        }
+                        self.steps_without_progress = 0;
+                        self.sizes
+                            .scale(plan.mode, plan.size / self.sizes.get(plan.mode));
+                    } else if self.steps_without_progress >= RESCUE_AFTER_CREEP
+                        && self.rescue_plan().is_some()
+                    {
+                        self.observer.message(&format!(
+                            "step {step}: the last {RESCUE_AFTER_CREEP} steps made no progress"
+                        ));
+                        self.rescue_next = true;
                     }
                     let rec = self.record(step, iterations, plan.size);
                     let is_peak = rec.load_n > self.peak_load;
@@ -698,6 +825,34 @@ impl<'m, 'o> Runner<'m, 'o> {
                         plan.mode.name(),
                         plan.size
                     ));
+                    if rescue {
+                        let last_load = self.records.last().map_or(0.0, |r| r.load_n);
+                        return Ok((
+                            format!(
+                                "stopped: step {step} did not converge, nor did its rescue step (IMPL-EX) under \
+                                 {} control at λ = {:.6e} (load {:.6e} N): {failure}",
+                                plan.mode.name(),
+                                self.state.lambda,
+                                last_load
+                            ),
+                            false,
+                        ));
+                    }
+                    // after a rescue step, its successor is rescued at its first failure
+                    let after_rescue = self.rescue_steps.last() == Some(&(step - 1));
+                    let threshold = if after_rescue {
+                        1
+                    } else {
+                        RESCUE_AFTER_ATTEMPTS
+                    };
+                    if attempts >= threshold && self.rescue_plan().is_some() {
+                        if after_rescue {
+                            // Newton fails again right after a rescue: skip its attempts for a while
+                            self.rescue_holdoff = RESCUE_STREAK;
+                        }
+                        self.rescue_next = true;
+                        continue;
+                    }
                     if self.auto {
                         if let Some(next) = self.switch_after_failure(&failure, failures_in_mode) {
                             self.switch_to(next, step, "after failures");
@@ -741,12 +896,10 @@ impl<'m, 'o> Runner<'m, 'o> {
         let Some((da, dl, dd)) = &self.last_increment else {
             return trial;
         };
-        let previous = match plan.mode {
-            Mode::Load => return trial,
-            Mode::Dissipation => *dd,
-            Mode::Indirect => self.monitor_c.as_deref().map_or(0.0, |c| dot(c, da)),
-            Mode::Displacement => self.platen_master.map_or(0.0, |m| da[m as usize]),
-        };
+        if plan.mode == Mode::Load {
+            return trial;
+        }
+        let previous = self.previous_increment(plan.mode);
         if *dd <= 0.0 || previous == 0.0 {
             return trial;
         }
@@ -758,10 +911,49 @@ impl<'m, 'o> Runner<'m, 'o> {
         trial
     }
 
+    /// The last converged step's increment of the quantity `mode` prescribes (0 before the first step).
+    fn previous_increment(&self, mode: Mode) -> f64 {
+        let Some((da, dl, dd)) = &self.last_increment else {
+            return 0.0;
+        };
+        match mode {
+            Mode::Load => *dl,
+            Mode::Dissipation => *dd,
+            Mode::Indirect => self.monitor_c.as_deref().map_or(0.0, |c| dot(c, da)),
+            Mode::Displacement => self.platen_master.map_or(0.0, |m| da[m as usize]),
+        }
+    }
+
+    /// The plan of a rescue step: indirect control (else displacement control) with the increment of that
+    /// quantity of the last step that made progress; its point increments are prescribed (IMPL-EX). `None`
+    /// when there is nothing to extrapolate (no inelastic step has made progress yet).
+    fn rescue_plan(&self) -> Option<Plan> {
+        if !self.ctl.rescue {
+            return None;
+        }
+        let mode = self.fallback();
+        let target = self.rescue_basis.as_ref()?.1 * self.rescue_scale;
+        (mode != Mode::Load && target != 0.0).then_some(Plan {
+            mode,
+            target,
+            size: target.abs(),
+            schedule_next: self.schedule.next,
+        })
+    }
+
     /// Makes `trial` the committed state.
     fn commit(&mut self, trial: State, start: &State, dw: f64) {
         let model = self.model;
-        for (i, (c, p)) in self.committed.iter_mut().zip(&trial.points).enumerate() {
+        for (i, ((c, p), du)) in self
+            .committed
+            .iter_mut()
+            .zip(&trial.points)
+            .zip(&mut self.last_inelastic)
+            .enumerate()
+        {
+            for k in 0..2 {
+                du[k] = model.laws[i].inelastic_increment(&c[k], p[k].jump, p[k].response.traction);
+            }
             *c = [p[0].response.state, p[1].response.state];
             self.interface_dissipation[i] += model.frames[i].weight(model.thickness)
                 * (p[0].response.dissipation + p[1].response.dissipation);
@@ -772,6 +964,28 @@ impl<'m, 'o> Runner<'m, 'o> {
         self.ledger.f.copy_from_slice(&self.system.f_full);
         let da: Vec<f64> = trial.a.iter().zip(&start.a).map(|(a, b)| a - b).collect();
         self.last_increment = Some((da, trial.lambda - start.lambda, trial.energies.dissipation));
+        // progress along the fallback mode's quantity (a creeping run takes steps of 1e-40 m)
+        let mode = self.fallback();
+        let increment = self.previous_increment(mode);
+        let value = match mode {
+            Mode::Indirect => self.monitor_c.as_deref().map_or(0.0, |c| dot(c, &trial.a)),
+            Mode::Displacement => self.platen_master.map_or(0.0, |m| trial.a[m as usize]),
+            _ => 0.0,
+        };
+        if increment.abs() > 1e-9 * value.abs() {
+            self.steps_without_progress = 0;
+            if trial.energies.dissipation > 0.0 {
+                match &mut self.rescue_basis {
+                    Some((du, inc)) => {
+                        du.copy_from_slice(&self.last_inelastic);
+                        *inc = increment;
+                    }
+                    None => self.rescue_basis = Some((self.last_inelastic.clone(), increment)),
+                }
+            }
+        } else {
+            self.steps_without_progress += 1;
+        }
         self.state = trial;
         let force_norm = self.f_ref_norm * self.state.lambda.abs();
         self.peak_force_norm = self.peak_force_norm.max(force_norm);
@@ -1049,6 +1263,7 @@ impl<'m, 'o> Runner<'m, 'o> {
             loose_steps: self.loose_steps,
             held_points: self.held_points,
             held_steps: self.held_steps,
+            rescue_steps: self.rescue_steps,
             mode_switches: self.mode_switches,
             initial_platen_rate: self.platen_rate,
             initial_monitor_rate: self.monitor_rate,

@@ -1,0 +1,104 @@
+//! Rescue steps (`control.rescue = true`, `solver::path::RESCUE_AFTER_ATTEMPTS`): the coarse Brazilian disc
+//! (cases/brazilian.toml remeshed at h = 4 mm by gmsh, which must be on PATH) where Newton's method stalls
+//! at 92 % of the peak (tests/applications.rs). With rescue steps the path goes on into the post-peak tail.
+//!
+//! Checked: the path up to the first rescue step is the one without rescue (a rescue changes nothing before
+//! it is needed); rescue steps happen after the peak and are listed in summary.json; the run gets below
+//! 80 % of the peak; the energy ledger's imbalance stays below 2 % at every step (rescue steps are first-order;
+//! the run stops before a rescue step would exceed `RESCUE_MAX_IMBALANCE` = 1 %; implicit steps add the
+//! accuracy control's share). Measured at the commit: 51 % of the peak, worst imbalance 1.19e-2.
+
+use czfem::case::Case;
+use czfem::run::{run, RunOptions, RunResult};
+use std::path::{Path, PathBuf};
+
+const SIZE: f64 = 4e-3;
+
+fn coarse(rescue: bool) -> RunResult {
+    if let Err(e) = czfem::mesh::gmsh_version() {
+        panic!("this test needs the gmsh command on PATH: {e}");
+    }
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut case = Case::load(&root.join("cases/brazilian.toml")).expect("brazilian.toml loads");
+    case.control.rescue = rescue;
+    let tag = if rescue { "rescue" } else { "no_rescue" };
+    let out_dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("rescue")
+        .join(tag);
+    if out_dir.exists() {
+        std::fs::remove_dir_all(&out_dir).expect("clear output");
+    }
+    let options = RunOptions {
+        out_dir: Some(out_dir),
+        size: Some(SIZE),
+        seed: None,
+        quiet: true,
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("rayon pool");
+    pool.install(|| run(&case, &options))
+        .unwrap_or_else(|e| panic!("the coarse disc ({tag}) did not run: {e}"))
+}
+
+#[test]
+fn rescue_steps_carry_the_coarse_disc_into_the_post_peak() {
+    let (plain, rescued) = std::thread::scope(|s| {
+        let a = s.spawn(|| coarse(false));
+        let b = s.spawn(|| coarse(true));
+        (a.join().expect("run"), b.join().expect("run"))
+    });
+    let steps = &rescued.summary.rescue_steps;
+    eprintln!(
+        "without rescue: {} steps, `{}`; with: {} steps, {} rescue steps (first {:?}), `{}`",
+        plain.summary.steps,
+        plain.summary.status,
+        rescued.summary.steps,
+        steps.len(),
+        steps.first(),
+        rescued.summary.status
+    );
+    assert!(plain.summary.rescue_steps.is_empty());
+    let first = *steps.first().expect("the coarse disc needs rescue steps");
+    assert!(
+        first > rescued.summary.peak_step,
+        "a rescue before the peak"
+    );
+    // identical path before the first rescue step
+    let (a, b) = (&plain.outcome.records, &rescued.outcome.records);
+    assert!(a.len() >= first && b.len() > first);
+    for (x, y) in a[..first].iter().zip(&b[..first]) {
+        assert_eq!(
+            x, y,
+            "paths differ at step {} before the first rescue",
+            x.step
+        );
+    }
+    let peak = rescued.summary.peak_load_N;
+    assert_eq!(peak, plain.summary.peak_load_N);
+    let last = b.last().expect("records").load_n;
+    let plain_last = a.last().expect("records").load_n;
+    eprintln!(
+        "final load: {:.3} of the peak with rescue, {:.3} without",
+        last / peak,
+        plain_last / peak
+    );
+    assert!(
+        last < 0.8 * peak,
+        "with rescue steps the path ends at {:.3} of the peak",
+        last / peak
+    );
+    assert!(last < plain_last);
+    let worst = b
+        .iter()
+        .map(|r| r.energy_imbalance_rel.abs())
+        .fold(0.0, f64::max);
+    eprintln!("largest |energy imbalance| with rescue: {worst:.3e}");
+    assert!(worst < 2e-2, "energy imbalance {worst:.3e}");
+    assert!(
+        rescued.summary.status.contains("rescue") || rescued.summary.status == "completed",
+        "{}",
+        rescued.summary.status
+    );
+}
