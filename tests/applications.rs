@@ -2,9 +2,10 @@
 //! `cases/ucs.toml` (bonded platens) remeshed by gmsh (must be on PATH) and run through `czfem::run::run`
 //! exactly as `czfem run CASE --size H` does, outputs included.
 //!
-//! Sizes: the disc at h = 4 mm (404 triangles, 584 interfaces), the UCS specimen at h = 6 mm (399 triangles,
-//! 571 interfaces). These are the sizes of the tried ones (disc 2.5, 3, 3.5, 4 mm; UCS 5, 6, 7, 8 mm) that
-//! go furthest past the peak; see docs/results_ucs.md for what each reached.
+//! Sizes: the disc at h = 3 mm, the UCS specimen at h = 6 mm (399 triangles, 571 interfaces). The disc case
+//! takes rescue steps (`control.rescue = true`); of the sizes tried with them (3, 3.5, 4 mm) 3 mm goes
+//! furthest past the peak within the 1 % energy limit (40 % of the peak; 3.5 mm: 42 % but 4 mm: 51 % with
+//! an imbalance of 1.19e-2). The UCS size is the one of 5, 6, 7, 8 mm that goes furthest (docs/results_ucs.md).
 //!
 //! Three runs are made once, concurrently (one rayon thread each), and shared by the tests: the disc twice
 //! (determinism) and the UCS once. Checked:
@@ -20,11 +21,12 @@
 //!   the run completes to 20 % of the peak; at the peak more fully cracked interfaces are tension-dominated
 //!   than shear-dominated.
 //!
-//! Status at commit 37b5262 (docs/results_ucs.md): four tests fail, because of the solver or of the model.
-//! - `brazilian_post_peak_is_traced_to_20_percent_of_the_peak`: the disc stops at step 485 with the load at
-//!   40 % of the peak ("could not be completed by any control mode after 56 attempts").
-//! - `brazilian_main_crack_joins_the_jaws`: that stop leaves a crack from −0.59 R to +0.50 R.
-//! - `ucs_post_peak_is_traced_to_20_percent_of_the_peak`: the UCS stops at step 142 at 86 % of the peak.
+//! Status (this commit; #[ignore]d with the reason, run with --ignored): four tests fail.
+//! - `brazilian_post_peak_is_traced_to_20_percent_of_the_peak`: the disc stops at step 1007 with the load
+//!   at 40 % of the peak: a rescue step would bring the energy imbalance above 1 % (113 rescue steps).
+//! - `brazilian_main_crack_joins_the_jaws`: at that stop 5 interfaces are fully cracked, the longest
+//!   connected set from 0.37 R to 0.59 R.
+//! - `ucs_post_peak_is_traced_to_20_percent_of_the_peak`: the UCS stops at step 135 at 86 % of the peak.
 //! - `ucs_tension_cracks_dominate_before_the_peak`: no interface is fully cracked at the peak (0 against 0).
 //!   Of the 16 softening ones, 14 are shear-dominated.
 
@@ -37,7 +39,7 @@ use std::sync::OnceLock;
 use std::time::Instant;
 
 /// Element size of the coarse disc and of the coarse UCS specimen (m).
-const BRAZILIAN_SIZE: f64 = 4e-3;
+const BRAZILIAN_SIZE: f64 = 3e-3;
 const UCS_SIZE: f64 = 6e-3;
 
 fn root() -> PathBuf {
@@ -261,7 +263,7 @@ fn crack_components(mesh: &LacedMesh, ids: &[usize]) -> Vec<Vec<usize>> {
 // Brazilian disc
 
 #[test]
-#[ignore = "known, issue 6 open: the solver stops in the post-peak tail (h = 4 mm: stalls at 92 % of the peak); run with --ignored"]
+#[ignore = "known, issue 6 open: with rescue steps the coarse disc (h = 3 mm) stops at 40 % of the peak, before the rescue steps' energy imbalance would exceed 1 %; run with --ignored"]
 fn brazilian_post_peak_is_traced_to_20_percent_of_the_peak() {
     assert_post_peak_traced("brazilian", &runs().brazilian);
 }
@@ -296,7 +298,6 @@ fn brazilian_strength_is_near_the_tensile_strength() {
 /// midpoint in the central third of the loaded diameter, |y| < D/6, and within |x| < D/10 of it (the
 /// seeded strength scatter and a 4 mm mesh put the crack up to about one element off the axis).
 #[test]
-#[ignore = "known, issue 6 open: at h = 4 mm the current solver stalls at 92 % of the peak before any interface cracks fully; run with --ignored"]
 fn brazilian_first_full_cracks_lie_in_the_central_third() {
     let r = &runs().brazilian;
     let (d, _) = specimen_size(&r.case, &r.result.model);
@@ -337,7 +338,7 @@ fn brazilian_first_full_cracks_lie_in_the_central_third() {
 /// y ≤ −0.75 R (the crack may stop short of the jaws by their compressed wedges, h = 4 mm ≈ 0.16 R), and
 /// whose interfaces within |y| ≤ R/2 all lie within |x| < R/5: a diametral split, not edge spalling.
 #[test]
-#[ignore = "known, issue 6 open: the run stops before the main crack reaches the jaws; run with --ignored"]
+#[ignore = "known, issue 6 open: the run stops (40 % of the peak) with 5 fully cracked interfaces, the longest set from 0.37 R to 0.59 R; run with --ignored"]
 fn brazilian_main_crack_joins_the_jaws() {
     let r = &runs().brazilian;
     let mesh = &r.result.model.mesh;
