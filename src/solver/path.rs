@@ -808,7 +808,8 @@ impl<'m, 'o> Runner<'m, 'o> {
                     if let Some(reason) = self.stalled() {
                         return Ok((format!("stopped: {reason}"), false));
                     }
-                    if self.auto {
+                    // (not after a rescue step: it would leave indirect control for the next rescue)
+                    if self.auto && !rescue {
                         self.switch_after_success(step_dissipation, inelastic);
                     }
                     self.dissipation_holdoff = self.dissipation_holdoff.saturating_sub(1);
