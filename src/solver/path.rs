@@ -673,9 +673,16 @@ impl<'m, 'o> Runner<'m, 'o> {
                 }
                 _ => None,
             };
+            if rescue {
+                // the elastic-rule tangent is symmetric positive definite: Cholesky, even after LU took over
+                self.system.lu.set_lu_fallback(false);
+            }
             let mut result =
                 self.system
                     .iterate(&self.committed, &start, &mut trial, &constraint, &settings);
+            if rescue {
+                self.system.lu.set_lu_fallback(lu_fallback);
+            }
             if self.system.extrapolation.take().is_some() && result.is_ok() {
                 // the states to commit: the implicit update at the converged jumps
                 if let Err(e) = self.system.implicit_update(&self.committed, &mut trial) {
