@@ -4,8 +4,8 @@
 //!
 //! Sizes: the disc at h = 3 mm, the UCS specimen at h = 6 mm (399 triangles, 571 interfaces). The disc case
 //! takes rescue steps (`control.rescue = true`); of the sizes tried with them (3, 3.5, 4 mm) 3 mm goes
-//! furthest past the peak within the 1 % energy limit (40 % of the peak; 3.5 mm: 42 % but 4 mm: 51 % with
-//! an imbalance of 1.19e-2). The UCS size is the one of 5, 6, 7, 8 mm that goes furthest (docs/results_ucs.md).
+//! furthest past the peak within the 1 % energy limit (40 % of the peak; 3.5 mm: 42 % but 4 mm: 60 % with
+//! an imbalance of 1.02e-2). The UCS size is the one of 5, 6, 7, 8 mm that goes furthest (docs/results_ucs.md).
 //!
 //! Three runs are made once, concurrently (one rayon thread each), and shared by the tests: the disc twice
 //! (determinism) and the UCS once. Checked:

@@ -6,7 +6,7 @@
 //! it is needed); rescue steps happen after the peak and are listed in summary.json; the run gets below
 //! 80 % of the peak; the energy ledger's imbalance stays below 2 % at every step (rescue steps are first-order;
 //! the run stops before a rescue step would exceed `RESCUE_MAX_IMBALANCE` = 1 %; implicit steps add the
-//! accuracy control's share). Measured at the commit: 51 % of the peak, worst imbalance 1.19e-2.
+//! accuracy control's share). Measured at the commit: 60 % of the peak, worst imbalance 1.02e-2, 439 rescue steps.
 
 use czfem::case::Case;
 use czfem::run::{run, RunOptions, RunResult};

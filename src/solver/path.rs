@@ -183,8 +183,12 @@ pub const RESCUE_AFTER_CREEP: usize = 10;
 /// stops (the results so far written) rather than go on with an inaccurate path.
 pub const RESCUE_MAX_IMBALANCE: f64 = 1e-2;
 /// When the implicit attempt right after a rescue step fails too, this many steps are rescue steps without
-/// an implicit attempt first (each failed attempt costs up to `max_iterations` factorisations).
+/// an implicit attempt first (each failed attempt costs up to `max_iterations` factorisations). The streak
+/// doubles each time the implicit attempt after it fails again, up to [`RESCUE_STREAK_MAX`], and starts
+/// again from this value after a converged implicit step.
 pub const RESCUE_STREAK: usize = 5;
+/// Longest rescue streak ([`RESCUE_STREAK`]).
+pub const RESCUE_STREAK_MAX: usize = 80;
 /// A rescue step is retried smaller (its increment and its prescribed point increments scaled alike) when
 /// its energy imbalance exceeds this multiple of the accuracy control's allowance.
 pub const RESCUE_ENERGY_FACTOR: f64 = 2.5;
@@ -320,6 +324,8 @@ struct Runner<'m, 'o> {
     rescue_next: bool,
     /// Steps still to be taken as rescue steps without an implicit attempt first ([`RESCUE_STREAK`]).
     rescue_holdoff: usize,
+    /// Length of the next rescue streak ([`RESCUE_STREAK`]).
+    rescue_streak: usize,
     /// Scale of the next rescue step relative to its basis (cut by the accuracy control).
     rescue_scale: f64,
     rescue_steps: Vec<usize>,
@@ -451,6 +457,7 @@ impl<'m, 'o> Runner<'m, 'o> {
             rescue_next: false,
             rescue_scale: 1.0,
             rescue_holdoff: 0,
+            rescue_streak: RESCUE_STREAK,
             rescue_steps: Vec::new(),
             rescue_basis: None,
             steps_without_progress: 0,
@@ -783,13 +790,16 @@ impl<'m, 'o> Runner<'m, 'o> {
                         self.steps_without_progress = 0;
                         self.sizes
                             .scale(plan.mode, plan.size / self.sizes.get(plan.mode));
-                    } else if self.steps_without_progress >= RESCUE_AFTER_CREEP
-                        && self.rescue_plan().is_some()
-                    {
-                        self.observer.message(&format!(
-                            "step {step}: the last {RESCUE_AFTER_CREEP} steps made no progress"
-                        ));
-                        self.rescue_next = true;
+                    } else {
+                        self.rescue_streak = RESCUE_STREAK;
+                        if self.steps_without_progress >= RESCUE_AFTER_CREEP
+                            && self.rescue_plan().is_some()
+                        {
+                            self.observer.message(&format!(
+                                "step {step}: the last {RESCUE_AFTER_CREEP} steps made no progress"
+                            ));
+                            self.rescue_next = true;
+                        }
                     }
                     let rec = self.record(step, iterations, plan.size);
                     let is_peak = rec.load_n > self.peak_load;
@@ -856,7 +866,8 @@ impl<'m, 'o> Runner<'m, 'o> {
                     if attempts >= threshold && self.rescue_plan().is_some() {
                         if after_rescue {
                             // Newton fails again right after a rescue: skip its attempts for a while
-                            self.rescue_holdoff = RESCUE_STREAK;
+                            self.rescue_holdoff = self.rescue_streak;
+                            self.rescue_streak = (2 * self.rescue_streak).min(RESCUE_STREAK_MAX);
                         }
                         self.rescue_next = true;
                         continue;
