@@ -620,7 +620,7 @@ impl<'m, 'o> Runner<'m, 'o> {
             let step = self.records.len();
             attempts += 1;
             if attempts > 4 * (self.ctl.max_cutbacks + 1) + 12 {
-                let last_load = self.records.last().map_or(0.0, |r| r.load_n);
+                let last_load = self.last_load();
                 return Ok((
                     format!(
                         "stopped: step {step} could not be completed by any control mode after {} attempts \
@@ -733,7 +733,6 @@ impl<'m, 'o> Runner<'m, 'o> {
                             ));
                             self.rescue_scale *= factor;
                             self.rescue_next = true;
-                            self.system.lu.set_lu_fallback(lu_fallback);
                             continue;
                         }
                         self.observer.message(&format!(
@@ -750,9 +749,9 @@ impl<'m, 'o> Runner<'m, 'o> {
                         let w = self.ledger.external_work + dw;
                         let d = self.ledger.dissipated + dd;
                         let st = stored(&trial);
-                        let imbalance = (w - st - d) / w.abs().max(st + d).max(f64::MIN_POSITIVE);
+                        let imbalance = relative_imbalance(w, st, d);
                         if imbalance.abs() > RESCUE_MAX_IMBALANCE {
-                            let last_load = self.records.last().map_or(0.0, |r| r.load_n);
+                            let last_load = self.last_load();
                             return Ok((
                                 format!(
                                     "stopped: step {step} did not converge, and its rescue step (IMPL-EX) would \
@@ -769,7 +768,7 @@ impl<'m, 'o> Runner<'m, 'o> {
                     step_cuts = 0;
                     failures_in_mode = 0;
                     self.schedule.next = plan.schedule_next;
-                    self.commit(trial, &start, dw);
+                    self.commit(trial, &start, dw, rescue.then_some(plan.target));
                     self.newton_iterations += iterations;
                     if loose {
                         self.loose_steps += 1;
@@ -782,12 +781,6 @@ impl<'m, 'o> Runner<'m, 'o> {
                         self.rescue_holdoff = self.rescue_holdoff.saturating_sub(1);
                         self.rescue_steps.push(step);
                         self.rescue_scale = 1.0;
-                        // the next rescue extrapolates this one (never a stale basis)
-                        if let Some((du, inc)) = &mut self.rescue_basis {
-                            du.copy_from_slice(&self.last_inelastic);
-                            *inc = plan.target;
-                        }
-                        self.steps_without_progress = 0;
                         self.sizes
                             .scale(plan.mode, plan.size / self.sizes.get(plan.mode));
                     } else {
@@ -844,7 +837,7 @@ impl<'m, 'o> Runner<'m, 'o> {
                         plan.size
                     ));
                     if rescue {
-                        let last_load = self.records.last().map_or(0.0, |r| r.load_n);
+                        let last_load = self.last_load();
                         return Ok((
                             format!(
                                 "stopped: step {step} did not converge, nor did its rescue step (IMPL-EX) under \
@@ -881,7 +874,7 @@ impl<'m, 'o> Runner<'m, 'o> {
                         }
                     }
                     if step_cuts > self.ctl.max_cutbacks {
-                        let last_load = self.records.last().map_or(0.0, |r| r.load_n);
+                        let last_load = self.last_load();
                         let hint = if plan.mode == Mode::Load {
                             "; load control cannot pass a limit point: use mode = \"auto\" or \"indirect\""
                         } else if plan.mode == Mode::Displacement {
@@ -961,18 +954,25 @@ impl<'m, 'o> Runner<'m, 'o> {
     }
 
     /// Makes `trial` the committed state.
-    fn commit(&mut self, trial: State, start: &State, dw: f64) {
+    /// `rescue_target`: the prescribed increment if `trial` is a rescue step.
+    fn commit(&mut self, trial: State, start: &State, dw: f64, rescue_target: Option<f64>) {
         let model = self.model;
-        for (i, ((c, p), du)) in self
-            .committed
-            .iter_mut()
-            .zip(&trial.points)
-            .zip(&mut self.last_inelastic)
-            .enumerate()
-        {
-            for k in 0..2 {
-                du[k] = model.laws[i].inelastic_increment(&c[k], p[k].jump, p[k].response.traction);
+        if self.ctl.rescue {
+            // before the committed states change: they are the trial's reference
+            for (i, ((c, p), du)) in self
+                .committed
+                .iter()
+                .zip(&trial.points)
+                .zip(&mut self.last_inelastic)
+                .enumerate()
+            {
+                for k in 0..2 {
+                    du[k] =
+                        model.laws[i].inelastic_increment(&c[k], p[k].jump, p[k].response.traction);
+                }
             }
+        }
+        for (i, (c, p)) in self.committed.iter_mut().zip(&trial.points).enumerate() {
             *c = [p[0].response.state, p[1].response.state];
             self.interface_dissipation[i] += model.frames[i].weight(model.thickness)
                 * (p[0].response.dissipation + p[1].response.dissipation);
@@ -983,31 +983,51 @@ impl<'m, 'o> Runner<'m, 'o> {
         self.ledger.f.copy_from_slice(&self.system.f_full);
         let da: Vec<f64> = trial.a.iter().zip(&start.a).map(|(a, b)| a - b).collect();
         self.last_increment = Some((da, trial.lambda - start.lambda, trial.energies.dissipation));
-        // progress along the fallback mode's quantity (a creeping run takes steps of 1e-40 m)
-        let mode = self.fallback();
-        let increment = self.previous_increment(mode);
-        let value = match mode {
-            Mode::Indirect => self.monitor_c.as_deref().map_or(0.0, |c| dot(c, &trial.a)),
-            Mode::Displacement => self.platen_master.map_or(0.0, |m| trial.a[m as usize]),
-            _ => 0.0,
-        };
-        if increment.abs() > 1e-9 * value.abs() {
-            self.steps_without_progress = 0;
-            if trial.energies.dissipation > 0.0 {
-                match &mut self.rescue_basis {
-                    Some((du, inc)) => {
-                        du.copy_from_slice(&self.last_inelastic);
-                        *inc = increment;
-                    }
-                    None => self.rescue_basis = Some((self.last_inelastic.clone(), increment)),
-                }
-            }
-        } else {
-            self.steps_without_progress += 1;
-        }
         self.state = trial;
         let force_norm = self.f_ref_norm * self.state.lambda.abs();
         self.peak_force_norm = self.peak_force_norm.max(force_norm);
+        if self.ctl.rescue {
+            self.track_progress(rescue_target);
+        }
+    }
+
+    /// After a committed step: whether it made progress along the fallback mode's quantity (a creeping
+    /// run takes steps of 1e-40 m), and the basis of the next rescue step — this step's point increments if
+    /// it is a rescue step (never a stale basis) or an inelastic step that made progress.
+    fn track_progress(&mut self, rescue_target: Option<f64>) {
+        let mode = self.fallback();
+        let increment = self.previous_increment(mode);
+        let a = &self.state.a;
+        let value = match mode {
+            Mode::Indirect => self.monitor_c.as_deref().map_or(0.0, |c| dot(c, a)),
+            Mode::Displacement => self.platen_master.map_or(0.0, |m| a[m as usize]),
+            _ => 0.0,
+        };
+        let progressing = increment.abs() > 1e-9 * value.abs();
+        let basis_increment = match rescue_target {
+            Some(target) => Some(target),
+            None if progressing && self.state.energies.dissipation > 0.0 => Some(increment),
+            None => None,
+        };
+        if progressing || rescue_target.is_some() {
+            self.steps_without_progress = 0;
+        } else {
+            self.steps_without_progress += 1;
+        }
+        if let Some(inc) = basis_increment {
+            match &mut self.rescue_basis {
+                Some((du, basis)) => {
+                    du.copy_from_slice(&self.last_inelastic);
+                    *basis = inc;
+                }
+                None => self.rescue_basis = Some((self.last_inelastic.clone(), inc)),
+            }
+        }
+    }
+
+    /// The load of the last converged step (N), 0 before the first.
+    fn last_load(&self) -> f64 {
+        self.records.last().map_or(0.0, |r| r.load_n)
     }
 
     /// The record of the committed state.
@@ -1028,7 +1048,6 @@ impl<'m, 'o> Runner<'m, 'o> {
         let (ct, cs, soft) = crack_counts(model, &self.committed);
         let w = self.ledger.external_work;
         let d = self.ledger.dissipated;
-        let denom = w.abs().max(stored + d).max(f64::MIN_POSITIVE);
         StepRecord {
             step,
             lambda: state.lambda,
@@ -1045,7 +1064,7 @@ impl<'m, 'o> Runner<'m, 'o> {
             softening_interfaces: soft,
             cracked_tension: ct,
             cracked_shear: cs,
-            energy_imbalance_rel: (w - stored - d) / denom,
+            energy_imbalance_rel: relative_imbalance(w, stored, d),
         }
     }
 
@@ -1288,6 +1307,11 @@ impl<'m, 'o> Runner<'m, 'o> {
             initial_monitor_rate: self.monitor_rate,
         }
     }
+}
+
+/// The ledger's relative imbalance `(W − S − D) / max(|W|, S + D)`.
+fn relative_imbalance(work: f64, stored: f64, dissipated: f64) -> f64 {
+    (work - stored - dissipated) / work.abs().max(stored + dissipated).max(f64::MIN_POSITIVE)
 }
 
 fn stored(state: &State) -> f64 {
