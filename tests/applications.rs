@@ -33,18 +33,16 @@
 use czfem::case::Case;
 use czfem::mesh::LacedMesh;
 use czfem::output::pvd::step_file_name;
-use czfem::run::{run, specimen_size, RunOptions, RunResult};
-use std::path::{Path, PathBuf};
+use czfem::run::{specimen_size, RunResult};
+use std::path::Path;
 use std::sync::OnceLock;
 use std::time::Instant;
+
+mod common;
 
 /// Element size of the coarse disc and of the coarse UCS specimen (m).
 const BRAZILIAN_SIZE: f64 = 3e-3;
 const UCS_SIZE: f64 = 6e-3;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 /// One finished run: the case, the library's result and the output folder.
 struct Coarse {
@@ -67,29 +65,10 @@ struct Runs {
 
 /// Runs `case_file` at `size` into `CARGO_TARGET_TMPDIR/applications/<tag>` on a one-thread rayon pool.
 fn coarse_run(case_file: &str, size: f64, tag: &str) -> Coarse {
-    let case = Case::load(&root().join(case_file))
+    let case = Case::load(&common::root().join(case_file))
         .unwrap_or_else(|e| panic!("{case_file} does not load: {e}"));
-    let out_dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join("applications")
-        .join(tag);
-    if out_dir.exists() {
-        std::fs::remove_dir_all(&out_dir)
-            .unwrap_or_else(|e| panic!("cannot clear {}: {e}", out_dir.display()));
-    }
-    let options = RunOptions {
-        out_dir: Some(out_dir),
-        size: Some(size),
-        seed: None,
-        quiet: true,
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .expect("rayon pool");
     let started = Instant::now();
-    let result = pool
-        .install(|| run(&case, &options))
-        .unwrap_or_else(|e| panic!("{case_file} at h = {size} m did not run: {e}"));
+    let result = common::run_remeshed(&case, size, "applications", tag);
     let wall_s = started.elapsed().as_secs_f64();
     let s = &result.summary;
     eprintln!(

@@ -9,8 +9,9 @@
 //! accuracy control's share). Measured at the commit: 60 % of the peak, worst imbalance 1.02e-2, 439 rescue steps.
 
 use czfem::case::Case;
-use czfem::run::{run, RunOptions, RunResult};
-use std::path::{Path, PathBuf};
+use czfem::run::RunResult;
+
+mod common;
 
 const SIZE: f64 = 4e-3;
 
@@ -18,28 +19,11 @@ fn coarse(rescue: bool) -> RunResult {
     if let Err(e) = czfem::mesh::gmsh_version() {
         panic!("this test needs the gmsh command on PATH: {e}");
     }
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut case = Case::load(&root.join("cases/brazilian.toml")).expect("brazilian.toml loads");
+    let mut case =
+        Case::load(&common::root().join("cases/brazilian.toml")).expect("brazilian.toml loads");
     case.control.rescue = rescue;
     let tag = if rescue { "rescue" } else { "no_rescue" };
-    let out_dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join("rescue")
-        .join(tag);
-    if out_dir.exists() {
-        std::fs::remove_dir_all(&out_dir).expect("clear output");
-    }
-    let options = RunOptions {
-        out_dir: Some(out_dir),
-        size: Some(SIZE),
-        seed: None,
-        quiet: true,
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .expect("rayon pool");
-    pool.install(|| run(&case, &options))
-        .unwrap_or_else(|e| panic!("the coarse disc ({tag}) did not run: {e}"))
+    common::run_remeshed(&case, SIZE, "rescue", tag)
 }
 
 #[test]

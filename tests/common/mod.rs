@@ -341,3 +341,28 @@ pub fn json_number(path: &Path, keys: &[&str]) -> f64 {
     cur.as_f64()
         .unwrap_or_else(|| panic!("{}: {keys:?} is not a number", path.display()))
 }
+
+/// Runs `case` as `czfem run CASE --size SIZE --quiet` does (gmsh remeshes its `.geo` at `size`, m) into
+/// `CARGO_TARGET_TMPDIR/<group>/<tag>`, cleared first, on a one-thread rayon pool, so that several runs of
+/// one test binary can go side by side. Panics naming `tag` if the run fails.
+pub fn run_remeshed(case: &Case, size: f64, group: &str, tag: &str) -> czfem::run::RunResult {
+    let out_dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(group)
+        .join(tag);
+    if out_dir.exists() {
+        std::fs::remove_dir_all(&out_dir)
+            .unwrap_or_else(|e| panic!("cannot clear {}: {e}", out_dir.display()));
+    }
+    let options = czfem::run::RunOptions {
+        out_dir: Some(out_dir),
+        size: Some(size),
+        seed: None,
+        quiet: true,
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("rayon pool");
+    pool.install(|| czfem::run::run(case, &options))
+        .unwrap_or_else(|e| panic!("{tag} at h = {size} m did not run: {e}"))
+}
