@@ -7,10 +7,8 @@
 //! `cargo run --release --example bar_figure [OUT_DIR]` (default `docs/figures`).
 
 use anyhow::{bail, Context, Result};
-use czfem::analytical::bar::{BarParams, CohesiveBar, SofteningShape};
+use czfem::analytical::bar::CohesiveBar;
 use czfem::case::Case;
-use czfem::law::softening::Softening;
-use czfem::law::spec::StiffnessSpec;
 use czfem::model::Model;
 use czfem::output::plot::{line_plot, LegendPosition, PlotSpec, RGBColor, Series, Style};
 use czfem::run::{prepare, Silent};
@@ -54,39 +52,9 @@ fn run(label: &str, case: &Case) -> Result<Run> {
     })
 }
 
-/// The closed form of a bar case (length and height from the mesh, the case's material and crack).
+/// The closed form of a bar case ([`CohesiveBar::of_case`]).
 fn analytic(case: &Case, model: &Model) -> Result<CohesiveBar> {
-    let rock = &case.materials["rock"];
-    let Some(law) = rock.cohesive.as_ref() else {
-        bail!("no cohesive law");
-    };
-    let StiffnessSpec::Explicit { kn, .. } = law.stiffness else {
-        bail!("the bar cases give k_n explicitly");
-    };
-    let softening = match law.softening {
-        Softening::Linear => SofteningShape::Linear,
-        Softening::Bilinear => SofteningShape::Bilinear,
-        Softening::Exponential => SofteningShape::Exponential,
-    };
-    let xs = model.mesh.coords.iter().map(|x| x[0]);
-    let ys = model.mesh.coords.iter().map(|x| x[1]);
-    let span = |v: Box<dyn Iterator<Item = f64> + '_>| {
-        let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-            (a.min(x), b.max(x))
-        });
-        hi - lo
-    };
-    Ok(CohesiveBar::new(BarParams {
-        length: span(Box::new(xs)),
-        area: span(Box::new(ys)) * case.analysis.thickness,
-        youngs_modulus: rock.young,
-        normal_stiffness: kn,
-        tensile_strength: law.sigma_t0,
-        fracture_energy: law.gf_i,
-        softening,
-        elastic_interfaces: 0,
-        elastic_stiffness: 0.0,
-    })?)
+    Ok(CohesiveBar::of_case(case, model)?)
 }
 
 /// (u in µm, F in kN).

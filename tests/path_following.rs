@@ -22,11 +22,9 @@
 mod common;
 
 use common::root;
-use czfem::analytical::bar::{BarParams, CohesiveBar, SofteningShape};
+use czfem::analytical::bar::CohesiveBar;
 use czfem::case::Case;
 use czfem::cracks::interface_midpoint;
-use czfem::law::softening::Softening;
-use czfem::law::spec::StiffnessSpec;
 use czfem::model::Model;
 use czfem::solver::path::{run_path, Observer, PathOutcome, PathSettings, StepRecord, StepView};
 use std::time::Instant;
@@ -276,42 +274,9 @@ fn assert_ledger(r: &Run) -> f64 {
     worst
 }
 
-/// The closed-form bar of a bar case: length and height from the mesh, area = height × thickness, E, σt0,
-/// GfI, the explicit k_n and the (linear) softening from the case.
+/// The closed-form bar of a bar case ([`CohesiveBar::of_case`]).
 fn analytic_bar(case: &Case, model: &Model) -> CohesiveBar {
-    let rock = &case.materials["rock"];
-    let law = rock
-        .cohesive
-        .as_ref()
-        .expect("the bar case has a cohesive law");
-    let StiffnessSpec::Explicit { kn, .. } = law.stiffness else {
-        panic!("the bar cases give the interface stiffness explicitly");
-    };
-    let softening = match law.softening {
-        Softening::Linear => SofteningShape::Linear,
-        Softening::Bilinear => SofteningShape::Bilinear,
-        Softening::Exponential => SofteningShape::Exponential,
-    };
-    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for x in &model.mesh.coords {
-        for c in 0..2 {
-            lo[c] = lo[c].min(x[c]);
-            hi[c] = hi[c].max(x[c]);
-        }
-    }
-    assert_eq!(rock.poisson, 0.0, "uniaxial stress needs ν = 0");
-    CohesiveBar::new(BarParams {
-        length: hi[0] - lo[0],
-        area: (hi[1] - lo[1]) * case.analysis.thickness,
-        youngs_modulus: rock.young,
-        normal_stiffness: kn,
-        tensile_strength: law.sigma_t0,
-        fracture_energy: law.gf_i,
-        softening,
-        elastic_interfaces: 0,
-        elastic_stiffness: 0.0,
-    })
-    .expect("valid bar")
+    CohesiveBar::of_case(case, model).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Closed-form end force (N) at crack opening `o` (m): elastic `k_n o A` before the peak, else `σt(κ) A` with
@@ -748,8 +713,11 @@ fn step_one_messages(r: &Run) -> Vec<&str> {
         .collect()
 }
 
-fn failures(msgs: &[&str]) -> usize {
-    msgs.iter().filter(|m| m.contains("failed")).count()
+/// Asserts that step 1 of `r` had `n` failed attempts (printing its messages otherwise).
+fn assert_step_one_failures(r: &Run, n: usize) {
+    let msgs = step_one_messages(r);
+    let failed = msgs.iter().filter(|m| m.contains("failed")).count();
+    assert_eq!(failed, n, "{msgs:?}");
 }
 
 /// Relative agreement asserted between a run with a rolled-back attempt and the run without it, where the two
@@ -770,18 +738,8 @@ const ROUND_OFF_TOL: f64 = 1e-8;
 fn failed_attempts_leave_no_trace() {
     let a = bar_first_load_step("load", "1.2e5");
     let b = bar_first_load_step("load", "6e4");
-    assert_eq!(
-        failures(&step_one_messages(&a)),
-        2,
-        "{:?}",
-        step_one_messages(&a)
-    );
-    assert_eq!(
-        failures(&step_one_messages(&b)),
-        1,
-        "{:?}",
-        step_one_messages(&b)
-    );
+    assert_step_one_failures(&a, 2);
+    assert_step_one_failures(&b, 1);
     assert_eq!(a.outcome.cutbacks, b.outcome.cutbacks + 1);
     assert_eq!(a.outcome.records.len(), b.outcome.records.len());
     assert_same_steps(&a, &b, 0..a.outcome.records.len());
@@ -790,18 +748,8 @@ fn failed_attempts_leave_no_trace() {
 
     let c = bar_first_load_step("auto", "6e4");
     let d = bar_first_load_step("auto", "3e4");
-    assert_eq!(
-        failures(&step_one_messages(&c)),
-        1,
-        "{:?}",
-        step_one_messages(&c)
-    );
-    assert_eq!(
-        failures(&step_one_messages(&d)),
-        0,
-        "{:?}",
-        step_one_messages(&d)
-    );
+    assert_step_one_failures(&c, 1);
+    assert_step_one_failures(&d, 0);
     assert_eq!(c.outcome.cutbacks, d.outcome.cutbacks + 1);
     for r in [&a, &b, &c, &d] {
         assert_eq!(

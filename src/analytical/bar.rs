@@ -15,6 +15,10 @@
 //! `(5/3)·σt0²/(2GfI)` (bilinear, first segment), `2·σt0²/(2GfI)` (exponential, at the peak). For linear
 //! softening this reads `L/E + m/k_e > 2GfI/σt0² − 1/k_n`.
 
+use crate::case::Case;
+use crate::law::softening::Softening;
+use crate::law::spec::StiffnessSpec;
+use crate::model::Model;
 use thiserror::Error;
 
 /// Stress `σ/σt0` at which the traced exponential curve stops (the law reaches zero only asymptotically).
@@ -29,6 +33,16 @@ pub enum SofteningShape {
     Bilinear,
     /// `σt0 exp(−σt0 κ/GfI)`.
     Exponential,
+}
+
+impl From<Softening> for SofteningShape {
+    fn from(s: Softening) -> Self {
+        match s {
+            Softening::Linear => Self::Linear,
+            Softening::Bilinear => Self::Bilinear,
+            Softening::Exponential => Self::Exponential,
+        }
+    }
 }
 
 impl SofteningShape {
@@ -114,6 +128,9 @@ pub enum BarError {
         value: f64,
         reason: &'static str,
     },
+    /// The case is not a bar case ([`CohesiveBar::of_case`]).
+    #[error("not a bar case: {0}")]
+    NotABar(&'static str),
 }
 
 /// Input of [`CohesiveBar::new`].
@@ -172,6 +189,47 @@ fn segment_distance(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
 impl CohesiveBar {
     /// Validates the parameters: all lengths, moduli, stiffnesses, strength and energy finite and > 0
     /// (`k_e` only when `m > 0`).
+    /// The closed-form bar of a bar case (`cases/bar_snapback.toml`, `cases/bar_no_snapback.toml`): length
+    /// and height from the bounding box of the mesh, area = height × thickness, and E, σt0, GfI, the explicit
+    /// k_n and the softening of the material `rock`. Errors if the case is not such a bar: no `rock` with a
+    /// cohesive law, k_n not given explicitly, or ν ≠ 0 (uniaxial stress needs ν = 0).
+    pub fn of_case(case: &Case, model: &Model) -> Result<Self, BarError> {
+        let rock = case
+            .materials
+            .get("rock")
+            .ok_or(BarError::NotABar("no material `rock`"))?;
+        let law = rock
+            .cohesive
+            .as_ref()
+            .ok_or(BarError::NotABar("`rock` has no cohesive law"))?;
+        let StiffnessSpec::Explicit { kn, .. } = law.stiffness else {
+            return Err(BarError::NotABar(
+                "the interface stiffness k_n is not given explicitly",
+            ));
+        };
+        if rock.poisson != 0.0 {
+            return Err(BarError::NotABar("uniaxial stress needs ν = 0"));
+        }
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for x in &model.mesh.coords {
+            for c in 0..2 {
+                lo[c] = lo[c].min(x[c]);
+                hi[c] = hi[c].max(x[c]);
+            }
+        }
+        Self::new(BarParams {
+            length: hi[0] - lo[0],
+            area: (hi[1] - lo[1]) * case.analysis.thickness,
+            youngs_modulus: rock.young,
+            normal_stiffness: kn,
+            tensile_strength: law.sigma_t0,
+            fracture_energy: law.gf_i,
+            softening: law.softening.into(),
+            elastic_interfaces: 0,
+            elastic_stiffness: 0.0,
+        })
+    }
+
     pub fn new(p: BarParams) -> Result<Self, BarError> {
         positive("length", p.length)?;
         positive("area", p.area)?;
