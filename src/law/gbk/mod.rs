@@ -217,8 +217,12 @@ pub fn gbk_inelastic_increment(
     jump: Vector2<f64>,
     traction: Vector2<f64>,
 ) -> Vector2<f64> {
-    let tr = elastic_rule(p, committed, &jump);
-    Vector2::new((tr.t.x - traction.x) / p.kn, (tr.t.y - traction.y) / p.ks)
+    inelastic_jump(p, elastic_rule(p, committed, &jump).t, traction)
+}
+
+/// `K⁻¹(t_tr − t)` (m), `K = diag(k_n, k_s)`.
+fn inelastic_jump(p: &GbkParams, t_tr: Vector2<f64>, t: Vector2<f64>) -> Vector2<f64> {
+    Vector2::new((t_tr.x - t.x) / p.kn, (t_tr.y - t.y) / p.ks)
 }
 
 fn elastic_response(p: &GbkParams, committed: &GbkState, tr: &trial::Trial) -> GbkResponse {
@@ -268,7 +272,7 @@ pub fn gbk_update(
     })?;
     let t = ret.t;
     // inelastic increment Δu_i = K⁻¹(t_tr − t) (= Δλ m̂ at convergence; exact for the bookkeeping)
-    let du = Vector2::new((tr.t.x - t.x) / p.kn, (tr.t.y - t.y) / p.ks);
+    let du = inelastic_jump(p, tr.t, t);
 
     // Bookkeeping of model.md step 4. The offsets are written as `u − t/k` where that is algebraically
     // identical to `u_p + Δu_i` (e.g. u_ps + Δu_i,s = u_s − τ/k_s): the elastic rule at the new state then
