@@ -471,7 +471,8 @@ pub struct ControlSpec {
     #[serde(default = "default_max_cutbacks")]
     pub max_cutbacks: usize,
     /// Dissipation per step (J) above which auto mode switches to dissipation control, and below which it
-    /// hands back to displacement-type control; default 1e-4 × the external work when dissipation starts.
+    /// hands back to displacement-type control; default 1e-3 × G_fI L t of the median GBK interface
+    /// (`solver::path::default_dissipation_threshold`).
     #[serde(default)]
     pub dissipation_threshold: Option<f64>,
     /// Accuracy of the energy ledger: a step is rejected and retried smaller when its imbalance

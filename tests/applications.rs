@@ -2,10 +2,11 @@
 //! `cases/ucs.toml` (bonded platens) remeshed by gmsh (must be on PATH) and run through `czfem::run::run`
 //! exactly as `czfem run CASE --size H` does, outputs included.
 //!
-//! Sizes: the disc at h = 3 mm, the UCS specimen at h = 6 mm (399 triangles, 571 interfaces). The disc case
+//! Sizes: the disc at h = 3 mm, the UCS specimen at h = 5 mm (484 triangles, 696 interfaces). The disc case
 //! takes rescue steps (`control.rescue = true`); of the sizes tried with them (3, 3.5, 4 mm) 3 mm goes
 //! furthest past the peak within the 1 % energy limit (40 % of the peak; 3.5 mm: 42 % but 4 mm: 60 % with
-//! an imbalance of 1.02e-2). The UCS size is the one of 5, 6, 7, 8 mm that goes furthest (docs/results_ucs.md).
+//! an imbalance of 1.02e-2). The UCS specimen at 5 mm passes its peak with implicit steps only and is
+//! followed to 39 % of it (6 mm: 87 %, 4 mm: 43 % in 3.6 × the time, 4.5 mm locks, docs/results_ucs.md).
 //!
 //! Three runs are made once, concurrently (one rayon thread each), and shared by the tests: the disc twice
 //! (determinism) and the UCS once. Checked:
@@ -18,17 +19,19 @@
 //!   memory fields aside) and the same path.csv.
 //! - UCS: P/(Wt) ≥ 3 × the coarse Brazilian strength; the stiffness lost to the interfaces within model.md's
 //!   compliance estimate, with the tolerance stated at the test; the effective modulus consistent with it;
-//!   the run completes to 20 % of the peak; at the peak more fully cracked interfaces are tension-dominated
-//!   than shear-dominated.
+//!   the path passes the peak with implicit steps only (no rescue step) and falls below half of it, with the
+//!   energy imbalance below 1 % at every step; the run completes to 20 % of the peak; at the peak more fully
+//!   cracked interfaces are tension-dominated than shear-dominated.
 //!
 //! Status (this commit; #[ignore]d with the reason, run with --ignored): four tests fail.
 //! - `brazilian_post_peak_is_traced_to_20_percent_of_the_peak`: the disc stops at step 1007 with the load
 //!   at 40 % of the peak: a rescue step would bring the energy imbalance above 1 % (113 rescue steps).
 //! - `brazilian_main_crack_joins_the_jaws`: at that stop 5 interfaces are fully cracked, the longest
 //!   connected set from 0.37 R to 0.59 R.
-//! - `ucs_post_peak_is_traced_to_20_percent_of_the_peak`: the UCS stops at step 135 at 86 % of the peak.
-//! - `ucs_tension_cracks_dominate_before_the_peak`: no interface is fully cracked at the peak (0 against 0).
-//!   Of the 16 softening ones, 14 are shear-dominated.
+//! - `ucs_post_peak_is_traced_to_20_percent_of_the_peak`: the UCS stops at step 372 at 39 % of the peak
+//!   ("could not be completed by any control mode").
+//! - `ucs_tension_cracks_dominate_before_the_peak`: no interface is fully cracked at the peak (0 against 0);
+//!   the softening ones are shear-dominated.
 
 use czfem::case::Case;
 use czfem::mesh::LacedMesh;
@@ -42,7 +45,7 @@ mod common;
 
 /// Element size of the coarse disc and of the coarse UCS specimen (m).
 const BRAZILIAN_SIZE: f64 = 3e-3;
-const UCS_SIZE: f64 = 6e-3;
+const UCS_SIZE: f64 = 5e-3;
 
 /// One finished run: the case, the library's result and the output folder.
 struct Coarse {
@@ -537,8 +540,44 @@ fn ucs_modulus_matches_the_compliance_prediction() {
     );
 }
 
+/// The UCS passes its peak with implicit Newton steps and softens to below half of it. This failed (the path
+/// stalled at the peak) until the dissipation-control threshold followed the interfaces' fracture energy
+/// instead of the external work (docs/solver.md, `auto` switching).
 #[test]
-#[ignore = "known, issue 6 open: the solver stops just past the UCS peak; run with --ignored"]
+fn ucs_passes_its_peak_with_implicit_steps_to_half_of_it() {
+    let r = &runs().ucs;
+    let s = &r.result.summary;
+    let records = &r.result.outcome.records;
+    let fraction = final_load_fraction(r);
+    let worst = records
+        .iter()
+        .map(|rec| rec.energy_imbalance_rel.abs())
+        .fold(0.0, f64::max);
+    eprintln!(
+        "ucs: peak {:.4e} N/m at step {} of {}, final load {:.1} % of it, {} rescue steps, largest |imbalance| \
+         {worst:.3e}, status `{}`",
+        s.peak_load_N,
+        s.peak_step,
+        s.steps,
+        100.0 * fraction,
+        s.rescue_steps.len(),
+        s.status
+    );
+    assert!(s.rescue_steps.is_empty(), "rescue steps taken");
+    assert!(
+        s.peak_step + 10 < records.len(),
+        "fewer than 10 steps after the peak"
+    );
+    assert!(
+        fraction < 0.5,
+        "the load fell only to {:.1} % of the peak",
+        100.0 * fraction
+    );
+    assert!(worst < 0.01, "energy imbalance {worst:.3e} exceeds 1 %");
+}
+
+#[test]
+#[ignore = "known, issue 6 open: the coarse UCS (h = 5 mm) stops at 39 % of the peak, the default one (h = 2.5 mm) at 22 %; run with --ignored"]
 fn ucs_post_peak_is_traced_to_20_percent_of_the_peak() {
     assert_post_peak_traced("ucs", &runs().ucs);
 }
@@ -546,7 +585,7 @@ fn ucs_post_peak_is_traced_to_20_percent_of_the_peak() {
 /// The summary's fully cracked counts at the peak step: tension-dominated (Σκ_n ≥ Σκ_s) must outnumber
 /// shear-dominated ones. The softening interfaces at the peak (from the peak VTU's `mode`) are printed too.
 #[test]
-#[ignore = "known, issue 6 open: with SR1 the pre-peak softening in compression is shear-dominated (14 of 16 interfaces); run with --ignored"]
+#[ignore = "known, issue 6 open: with SR1 no interface is fully cracked at the UCS peak and the softening ones are shear-dominated; run with --ignored"]
 fn ucs_tension_cracks_dominate_before_the_peak() {
     let r = &runs().ucs;
     let s = &r.result.summary;

@@ -193,6 +193,34 @@ pub const RESCUE_STREAK_MAX: usize = 80;
 /// its energy imbalance exceeds this multiple of the accuracy control's allowance.
 pub const RESCUE_ENERGY_FACTOR: f64 = 2.5;
 
+/// Default `control.dissipation_threshold`, as a fraction of the Mode-I fracture energy `GfI L t` (J) of the
+/// median cohesive interface ([`default_dissipation_threshold`]).
+pub const DISSIPATION_THRESHOLD_FRACTION: f64 = 1e-3;
+
+/// The default dissipation per step (J) that switches `auto` mode to dissipation control and back:
+/// [`DISSIPATION_THRESHOLD_FRACTION`] of what it takes to crack the median cohesive interface in Mode I,
+/// `GfI L t`. It is set by the interfaces, not by the loading: a threshold relative to the external work
+/// (the former default, 1e-4 W) is far too high in compression, where W is mostly stored elastic energy,
+/// and kept a uniaxial compression test in indirect control, which stalls at the peak. `None` without
+/// cohesive interfaces.
+pub fn default_dissipation_threshold(model: &Model) -> Option<f64> {
+    let mut energies: Vec<f64> = model
+        .laws
+        .iter()
+        .zip(&model.frames)
+        .filter_map(|(law, frame)| match law {
+            InterfaceLaw::Gbk(p) => Some(p.gf_i * frame.length * model.thickness),
+            _ => None,
+        })
+        .collect();
+    if energies.is_empty() {
+        return None;
+    }
+    let mid = energies.len() / 2;
+    let (_, median, _) = energies.select_nth_unstable_by(mid, f64::total_cmp);
+    Some(DISSIPATION_THRESHOLD_FRACTION * *median)
+}
+
 /// Window of the stall stop rule ([`Runner::stalled`]).
 pub const STALL_STEPS: usize = 50;
 
@@ -435,7 +463,9 @@ impl<'m, 'o> Runner<'m, 'o> {
             lambda_yield: f64::INFINITY,
             target_lambda: ctl.target_load_factor,
             has_cohesive: model.laws.iter().any(|l| matches!(l, InterfaceLaw::Gbk(_))),
-            dissipation_threshold: ctl.dissipation_threshold,
+            dissipation_threshold: ctl
+                .dissipation_threshold
+                .or_else(|| default_dissipation_threshold(model)),
             dissipation_holdoff: 0,
             last_increment: None,
             peak_load: 0.0,
