@@ -3,13 +3,15 @@
 //! exactly as `czfem run CASE --size H` does, outputs included.
 //!
 //! Sizes: the disc at h = 3 mm, the UCS specimen at h = 5 mm (484 triangles, 696 interfaces). The disc case
-//! takes rescue steps (`control.rescue = true`); of the sizes tried with them (3, 3.5, 4 mm) 3 mm goes
-//! furthest past the peak within the 1 % energy limit (40 % of the peak; 3.5 mm: 42 % but 4 mm: 60 % with
-//! an imbalance of 1.02e-2). The UCS specimen at 5 mm passes its peak with implicit steps only and is
+//! takes rescue steps (`control.rescue = true`); of the sizes tried with them (3, 3.5, 4 mm) 3 mm went
+//! furthest past the peak within the 1 % energy limit (then 40 % of the peak, 31 % since the dissipation
+//! threshold of 2026-12-15; 3.5 mm: 42 % but 4 mm: 60 % with an imbalance of 1.02e-2). The UCS specimen at 5 mm passes its peak with implicit steps only and is
 //! followed to 39 % of it (6 mm: 87 %, 4 mm: 43 % in 3.6 × the time, 4.5 mm locks, docs/results_ucs.md).
 //!
-//! Three runs are made once, concurrently (one rayon thread each), and shared by the tests: the disc twice
-//! (determinism) and the UCS once. Checked:
+//! Four runs are made once, concurrently (one rayon thread each), and shared by the tests: the disc twice
+//! (determinism), the coarse UCS once, and `cases/ucs_frictionless.toml` on its own committed mesh
+//! (h = 2.5 mm, about 45 s; of the coarse sizes 3, 4, 5, 6 mm none completes: 100 %, 39 %, 87 %, 32 % of the
+//! peak at their stop). Checked:
 //!
 //! - Brazilian: the run completes, the load traced down to 20 % of the peak; 2P/(πDt) within 0.7–1.3 σt0;
 //!   the first fully cracked interfaces lie in the central third of the loaded diameter (|y| < D/6) and
@@ -21,13 +23,14 @@
 //!   compliance estimate, with the tolerance stated at the test; the effective modulus consistent with it;
 //!   the path passes the peak with implicit steps only (no rescue step) and falls below half of it, with the
 //!   energy imbalance below 1 % at every step; the run completes to 20 % of the peak; at the peak more fully
-//!   cracked interfaces are tension-dominated than shear-dominated.
+//!   cracked interfaces are tension-dominated than shear-dominated. The frictionless UCS completes to 20 % of
+//!   the peak with implicit steps, the imbalance below 1 % at every step.
 //!
 //! Status (this commit; #[ignore]d with the reason, run with --ignored): four tests fail.
-//! - `brazilian_post_peak_is_traced_to_20_percent_of_the_peak`: the disc stops at step 1007 with the load
-//!   at 40 % of the peak: a rescue step would bring the energy imbalance above 1 % (113 rescue steps).
-//! - `brazilian_main_crack_joins_the_jaws`: at that stop 5 interfaces are fully cracked, the longest
-//!   connected set from 0.37 R to 0.59 R.
+//! - `brazilian_post_peak_is_traced_to_20_percent_of_the_peak`: the disc stops at step 463 with the load
+//!   at 31 % of the peak: a rescue step would bring the energy imbalance above 1 %.
+//! - `brazilian_main_crack_joins_the_jaws`: at that stop 8 interfaces are fully cracked, in one connected
+//!   set from −0.28 R to 0.59 R.
 //! - `ucs_post_peak_is_traced_to_20_percent_of_the_peak`: the UCS stops at step 372 at 39 % of the peak
 //!   ("could not be completed by any control mode").
 //! - `ucs_tension_cracks_dominate_before_the_peak`: no interface is fully cracked at the peak (0 against 0);
@@ -64,18 +67,21 @@ struct Runs {
     brazilian: Coarse,
     brazilian_again: Coarse,
     ucs: Coarse,
+    /// `cases/ucs_frictionless.toml` on its committed mesh (h = 2.5 mm): no coarse size completes.
+    ucs_frictionless: Coarse,
 }
 
-/// Runs `case_file` at `size` into `CARGO_TARGET_TMPDIR/applications/<tag>` on a one-thread rayon pool.
-fn coarse_run(case_file: &str, size: f64, tag: &str) -> Coarse {
+/// Runs `case_file` at `size` (its own mesh for `None`) into `CARGO_TARGET_TMPDIR/applications/<tag>` on a
+/// one-thread rayon pool.
+fn coarse_run(case_file: &str, size: Option<f64>, tag: &str) -> Coarse {
     let case = Case::load(&common::root().join(case_file))
         .unwrap_or_else(|e| panic!("{case_file} does not load: {e}"));
     let started = Instant::now();
-    let result = common::run_remeshed(&case, size, "applications", tag);
+    let result = common::run_quiet(&case, size, "applications", tag);
     let wall_s = started.elapsed().as_secs_f64();
     let s = &result.summary;
     eprintln!(
-        "{tag}: h = {size} m, {} triangles, {} interfaces, {} steps, peak {:.6e} N at step {}, status \
+        "{tag}: h = {size:?} m, {} triangles, {} interfaces, {} steps, peak {:.6e} N at step {}, status \
          `{}`, {wall_s:.1} s",
         s.triangles, s.interfaces, s.steps, s.peak_load_N, s.peak_step, s.status
     );
@@ -86,7 +92,7 @@ fn coarse_run(case_file: &str, size: f64, tag: &str) -> Coarse {
     }
 }
 
-/// The three runs, made once per test process, concurrently.
+/// The four runs, made once per test process, concurrently.
 fn runs() -> &'static Runs {
     static RUNS: OnceLock<Runs> = OnceLock::new();
     RUNS.get_or_init(|| {
@@ -94,10 +100,11 @@ fn runs() -> &'static Runs {
             panic!("these tests need the gmsh command on PATH: {e}");
         }
         std::thread::scope(|s| {
-            let a = s.spawn(|| coarse_run("cases/brazilian.toml", BRAZILIAN_SIZE, "brazilian"));
-            let b =
-                s.spawn(|| coarse_run("cases/brazilian.toml", BRAZILIAN_SIZE, "brazilian_again"));
-            let u = s.spawn(|| coarse_run("cases/ucs.toml", UCS_SIZE, "ucs"));
+            let disc = Some(BRAZILIAN_SIZE);
+            let f = s.spawn(|| coarse_run("cases/ucs_frictionless.toml", None, "ucs_frictionless"));
+            let a = s.spawn(move || coarse_run("cases/brazilian.toml", disc, "brazilian"));
+            let b = s.spawn(move || coarse_run("cases/brazilian.toml", disc, "brazilian_again"));
+            let u = s.spawn(|| coarse_run("cases/ucs.toml", Some(UCS_SIZE), "ucs"));
             let join = |h: std::thread::ScopedJoinHandle<'_, Coarse>| {
                 h.join().unwrap_or_else(|_| panic!("a coarse run panicked"))
             };
@@ -105,6 +112,7 @@ fn runs() -> &'static Runs {
                 brazilian: join(a),
                 brazilian_again: join(b),
                 ucs: join(u),
+                ucs_frictionless: join(f),
             }
         })
     })
@@ -245,7 +253,7 @@ fn crack_components(mesh: &LacedMesh, ids: &[usize]) -> Vec<Vec<usize>> {
 // Brazilian disc
 
 #[test]
-#[ignore = "known, issue 6 open: with rescue steps the coarse disc (h = 3 mm) stops at 40 % of the peak, before the rescue steps' energy imbalance would exceed 1 %; run with --ignored"]
+#[ignore = "known, issue 6 open: with rescue steps the coarse disc (h = 3 mm) stops at 31 % of the peak, before the rescue steps' energy imbalance would exceed 1 %; run with --ignored"]
 fn brazilian_post_peak_is_traced_to_20_percent_of_the_peak() {
     assert_post_peak_traced("brazilian", &runs().brazilian);
 }
@@ -320,7 +328,7 @@ fn brazilian_first_full_cracks_lie_in_the_central_third() {
 /// y ≤ −0.75 R (the crack may stop short of the jaws by their compressed wedges, h = 4 mm ≈ 0.16 R), and
 /// whose interfaces within |y| ≤ R/2 all lie within |x| < R/5: a diametral split, not edge spalling.
 #[test]
-#[ignore = "known, issue 6 open: the run stops (40 % of the peak) with 5 fully cracked interfaces, the longest set from 0.37 R to 0.59 R; run with --ignored"]
+#[ignore = "known, issue 6 open: the run stops (31 % of the peak) with 8 fully cracked interfaces in one set from -0.28 R to 0.59 R; run with --ignored"]
 fn brazilian_main_crack_joins_the_jaws() {
     let r = &runs().brazilian;
     let mesh = &r.result.model.mesh;
@@ -580,6 +588,31 @@ fn ucs_passes_its_peak_with_implicit_steps_to_half_of_it() {
 #[ignore = "known, issue 6 open: the coarse UCS (h = 5 mm) stops at 39 % of the peak, the default one (h = 2.5 mm) at 22 %; run with --ignored"]
 fn ucs_post_peak_is_traced_to_20_percent_of_the_peak() {
     assert_post_peak_traced("ucs", &runs().ucs);
+}
+
+/// The frictionless UCS on its default mesh is traced to the 20 % stop with implicit steps only, the energy
+/// imbalance below 1 % at every step.
+#[test]
+fn ucs_frictionless_post_peak_is_traced_to_20_percent_of_the_peak() {
+    let r = &runs().ucs_frictionless;
+    assert_post_peak_traced("ucs_frictionless", r);
+    let worst = r
+        .result
+        .outcome
+        .records
+        .iter()
+        .map(|rec| rec.energy_imbalance_rel.abs())
+        .fold(0.0, f64::max);
+    eprintln!(
+        "ucs_frictionless: UCS {:.3} MPa, {} rescue steps, largest |imbalance| {worst:.3e}",
+        r.result.summary.ucs_Pa.unwrap_or(f64::NAN) / 1e6,
+        r.result.summary.rescue_steps.len()
+    );
+    assert!(
+        r.result.summary.rescue_steps.is_empty(),
+        "rescue steps taken"
+    );
+    assert!(worst < 0.01, "energy imbalance {worst:.3e} exceeds 1 %");
 }
 
 /// The summary's fully cracked counts at the peak step: tension-dominated (Σκ_n ≥ Σκ_s) must outnumber

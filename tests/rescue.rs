@@ -23,7 +23,7 @@ fn coarse(rescue: bool) -> RunResult {
         Case::load(&common::root().join("cases/brazilian.toml")).expect("brazilian.toml loads");
     case.control.rescue = rescue;
     let tag = if rescue { "rescue" } else { "no_rescue" };
-    common::run_remeshed(&case, SIZE, "rescue", tag)
+    common::run_quiet(&case, Some(SIZE), "rescue", tag)
 }
 
 #[test]

@@ -342,10 +342,11 @@ pub fn json_number(path: &Path, keys: &[&str]) -> f64 {
         .unwrap_or_else(|| panic!("{}: {keys:?} is not a number", path.display()))
 }
 
-/// Runs `case` as `czfem run CASE --size SIZE --quiet` does (gmsh remeshes its `.geo` at `size`, m) into
-/// `CARGO_TARGET_TMPDIR/<group>/<tag>`, cleared first, on a one-thread rayon pool, so that several runs of
-/// one test binary can go side by side. Panics naming `tag` if the run fails.
-pub fn run_remeshed(case: &Case, size: f64, group: &str, tag: &str) -> czfem::run::RunResult {
+/// Runs `case` as `czfem run CASE [--size SIZE] --quiet` does (with a size, gmsh remeshes its `.geo` at
+/// `size`, m; without, the case's own mesh) into `CARGO_TARGET_TMPDIR/<group>/<tag>`, cleared first, on a
+/// one-thread rayon pool, so that several runs of one test binary can go side by side. Panics naming `tag`
+/// if the run fails.
+pub fn run_quiet(case: &Case, size: Option<f64>, group: &str, tag: &str) -> czfem::run::RunResult {
     let out_dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
         .join(group)
         .join(tag);
@@ -355,7 +356,7 @@ pub fn run_remeshed(case: &Case, size: f64, group: &str, tag: &str) -> czfem::ru
     }
     let options = czfem::run::RunOptions {
         out_dir: Some(out_dir),
-        size: Some(size),
+        size,
         seed: None,
         quiet: true,
     };
@@ -364,5 +365,5 @@ pub fn run_remeshed(case: &Case, size: f64, group: &str, tag: &str) -> czfem::ru
         .build()
         .expect("rayon pool");
     pool.install(|| czfem::run::run(case, &options))
-        .unwrap_or_else(|e| panic!("{tag} at h = {size} m did not run: {e}"))
+        .unwrap_or_else(|e| panic!("{tag} (size {size:?} m) did not run: {e}"))
 }
