@@ -13,7 +13,8 @@
 //!   are all later ones (the tangent of a softening model rarely returns to definiteness).
 //!
 //! [`Method::Lu`] forces the LU path (the reference, and for measurements). Right-hand sides are
-//! column-major blocks, solved in place.
+//! column-major blocks, solved in place. Systems below [`PARALLEL_FACTORISATION_MIN_EQUATIONS`] are
+//! factorised and solved on one thread, larger ones on rayon's threads (measured, see the constant).
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
@@ -182,6 +183,13 @@ pub struct LuSolver {
 /// `BᵀDB` products and of rotated interface blocks is ~1e-16 of that scale).
 const SYMMETRY_TOLERANCE: f64 = 1e-12;
 
+/// Systems with at least this many equations are factorised and solved on rayon's threads, smaller ones on
+/// one thread. Measured on the 2-core development machine with the elastic disc (`czfem bench`, medians of
+/// 3, 2026-12-15): one thread is faster at 29 260 equations (numeric Cholesky 0.017 s against 0.027 s; LU of
+/// a softened fracture tangent 0.097 s against 0.14 s) and at 117 676 (0.112 s against 0.147 s), two threads
+/// at 308 836 (0.44 s against 0.70 s).
+pub const PARALLEL_FACTORISATION_MIN_EQUATIONS: usize = 200_000;
+
 impl LuSolver {
     /// Symbolic analysis of `pattern` (done once per pattern) for [`Method::Auto`].
     pub fn new(pattern: Pattern) -> Result<Self, SolveError> {
@@ -217,7 +225,11 @@ impl LuSolver {
                 break;
             }
         }
-        let par = Par::rayon(0);
+        let par = if n >= PARALLEL_FACTORISATION_MIN_EQUATIONS {
+            Par::rayon(0)
+        } else {
+            Par::Seq
+        };
         let mut solver = LuSolver {
             pattern,
             method,
