@@ -1,12 +1,14 @@
 //! Rescue steps (`control.rescue = true`, `solver::path::RESCUE_AFTER_ATTEMPTS`): the coarse Brazilian disc
-//! (cases/brazilian.toml remeshed at h = 4 mm by gmsh, which must be on PATH) where Newton's method stalls
-//! at 92 % of the peak (tests/applications.rs). With rescue steps the path goes on into the post-peak tail.
+//! (cases/brazilian.toml remeshed at h = 4 mm by gmsh, which must be on PATH) where Newton's method stops
+//! at 48 % of the peak (at 92 % before the dissipation threshold of 2026-12-15). With rescue steps the path
+//! goes on further into the post-peak tail.
 //!
 //! Checked: the path up to the first rescue step is the one without rescue (a rescue changes nothing before
 //! it is needed); rescue steps happen after the peak and are listed in summary.json; the run gets below
 //! 80 % of the peak; the energy ledger's imbalance stays below 2 % at every step (rescue steps are first-order;
 //! the run stops before a rescue step would exceed `RESCUE_MAX_IMBALANCE` = 1 %; implicit steps add the
-//! accuracy control's share). Measured at the commit: 60 % of the peak, worst imbalance 1.02e-2, 439 rescue steps.
+//! accuracy control's share). Measured on 2026-12-15: 37 % of the peak, worst imbalance 9.97e-3, 291 rescue
+//! steps from step 537 (827 steps in all); without rescue 48 %.
 
 use czfem::case::Case;
 use czfem::run::RunResult;
