@@ -585,7 +585,7 @@ fn ucs_passes_its_peak_with_implicit_steps_to_half_of_it() {
 }
 
 #[test]
-#[ignore = "known, issue 6 open: the coarse UCS (h = 5 mm) stops at 39 % of the peak, the default one (h = 2.5 mm) at 22 %; run with --ignored"]
+#[ignore = "known, issue 6 open: the coarse UCS (h = 5 mm) stops at 39 % of the peak; the default one (h = 2.5 mm) reloads from 21 % and stops at 22 %; run with --ignored"]
 fn ucs_post_peak_is_traced_to_20_percent_of_the_peak() {
     assert_post_peak_traced("ucs", &runs().ucs);
 }
