@@ -1010,3 +1010,47 @@ fn multi_crack_block_is_traced_past_its_peak() {
         min_after / peak
     );
 }
+
+/// The default dissipation threshold of `auto` control is 1e-3 × G_fI L t of the median GBK interface: checked
+/// on the UCS specimen's committed mesh (2745 interfaces of different lengths, taken here from the mesh
+/// coordinates, not from the interface frames); a model with elastic interfaces only has none.
+#[test]
+fn default_dissipation_threshold_is_a_thousandth_of_the_median_interface_fracture_energy() {
+    use czfem::solver::path::{default_dissipation_threshold, DISSIPATION_THRESHOLD_FRACTION};
+    let c = case("ucs.toml", &[]);
+    let model = czfem::run::prepare(&c, None, None).expect("ucs prepares");
+    let gf_i = c.materials["sr1"]
+        .cohesive
+        .as_ref()
+        .expect("cohesive law")
+        .gf_i;
+    let mut energies: Vec<f64> = model
+        .mesh
+        .interfaces
+        .iter()
+        .map(|f| {
+            let (a, b) = (model.mesh.coords[f.nodes[0]], model.mesh.coords[f.nodes[1]]);
+            gf_i * (a[0] - b[0]).hypot(a[1] - b[1]) * model.thickness
+        })
+        .collect();
+    energies.sort_by(f64::total_cmp);
+    let expected = DISSIPATION_THRESHOLD_FRACTION * energies[energies.len() / 2];
+    let got = default_dissipation_threshold(&model).expect("a GBK model has a threshold");
+    println!(
+        "{} interfaces, G_fI L t from {:.3e} to {:.3e} J; threshold {got:.6e} J",
+        energies.len(),
+        energies[0],
+        energies[energies.len() - 1]
+    );
+    assert!(
+        (got - expected).abs() <= 1e-12 * expected,
+        "{got} against {expected}"
+    );
+
+    let elastic = parse(
+        &case_text("brazilian_elastic.toml"),
+        "brazilian_elastic.toml",
+    );
+    let elastic_model = czfem::run::prepare(&elastic, None, None).expect("elastic disc prepares");
+    assert_eq!(default_dissipation_threshold(&elastic_model), None);
+}
