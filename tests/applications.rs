@@ -403,10 +403,7 @@ fn brazilian_main_crack_joins_the_jaws() {
 fn brazilian_energy_balance_holds_at_every_step() {
     let r = &runs().brazilian;
     let records = &r.result.outcome.records;
-    let (worst, at) = records
-        .iter()
-        .map(|rec| (rec.energy_imbalance_rel.abs(), rec.step))
-        .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a });
+    let (worst, at) = common::largest_energy_imbalance(records);
     eprintln!(
         "brazilian: largest |energy imbalance| {worst:.3e} at step {at} of {}",
         records.len() - 1
@@ -557,10 +554,7 @@ fn ucs_passes_its_peak_with_implicit_steps_to_half_of_it() {
     let s = &r.result.summary;
     let records = &r.result.outcome.records;
     let fraction = final_load_fraction(r);
-    let worst = records
-        .iter()
-        .map(|rec| rec.energy_imbalance_rel.abs())
-        .fold(0.0, f64::max);
+    let (worst, _) = common::largest_energy_imbalance(records);
     eprintln!(
         "ucs: peak {:.4e} N/m at step {} of {}, final load {:.1} % of it, {} rescue steps, largest |imbalance| \
          {worst:.3e}, status `{}`",
@@ -596,13 +590,7 @@ fn ucs_post_peak_is_traced_to_20_percent_of_the_peak() {
 fn ucs_frictionless_post_peak_is_traced_to_20_percent_of_the_peak() {
     let r = &runs().ucs_frictionless;
     assert_post_peak_traced("ucs_frictionless", r);
-    let worst = r
-        .result
-        .outcome
-        .records
-        .iter()
-        .map(|rec| rec.energy_imbalance_rel.abs())
-        .fold(0.0, f64::max);
+    let (worst, _) = common::largest_energy_imbalance(&r.result.outcome.records);
     eprintln!(
         "ucs_frictionless: UCS {:.3} MPa, {} rescue steps, largest |imbalance| {worst:.3e}",
         r.result.summary.ucs_Pa.unwrap_or(f64::NAN) / 1e6,

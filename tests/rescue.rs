@@ -76,10 +76,7 @@ fn rescue_steps_carry_the_coarse_disc_into_the_post_peak() {
         last / peak
     );
     assert!(last < plain_last);
-    let worst = b
-        .iter()
-        .map(|r| r.energy_imbalance_rel.abs())
-        .fold(0.0, f64::max);
+    let (worst, _) = common::largest_energy_imbalance(b);
     eprintln!("largest |energy imbalance| with rescue: {worst:.3e}");
     assert!(worst < 2e-2, "energy imbalance {worst:.3e}");
     assert!(

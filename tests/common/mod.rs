@@ -8,7 +8,7 @@ use czfem::case::Case;
 use czfem::law::elastic::Analysis;
 use czfem::mesh::{insert_interfaces, CurveGroup, Mesh, PointGroup};
 use czfem::model::{build_model, insert_rule, Model};
-use czfem::solver::path::{run_path, Observer, PathOutcome, PathSettings, StepView};
+use czfem::solver::path::{run_path, Observer, PathOutcome, PathSettings, StepRecord, StepView};
 use rand::{Rng, SeedableRng};
 use std::path::{Path, PathBuf};
 
@@ -366,4 +366,12 @@ pub fn run_quiet(case: &Case, size: Option<f64>, group: &str, tag: &str) -> czfe
         .expect("rayon pool");
     pool.install(|| czfem::run::run(case, &options))
         .unwrap_or_else(|e| panic!("{tag} (size {size:?} m) did not run: {e}"))
+}
+
+/// The largest |relative energy imbalance| over `records` and the step where it occurs ((0, 0) when empty).
+pub fn largest_energy_imbalance(records: &[StepRecord]) -> (f64, usize) {
+    records
+        .iter()
+        .map(|rec| (rec.energy_imbalance_rel.abs(), rec.step))
+        .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a })
 }
