@@ -320,7 +320,9 @@ struct Runner<'m, 'o> {
     lambda_yield: f64,
     target_lambda: Option<f64>,
     has_cohesive: bool,
-    dissipation_threshold: Option<f64>,
+    /// Dissipation per step (J) of `auto` switching: `control.dissipation_threshold`, else
+    /// [`default_dissipation_threshold`]; infinite without cohesive interfaces (nothing dissipates).
+    dissipation_threshold: f64,
     /// Steps before auto mode may enter dissipation control again after leaving it on a failure.
     dissipation_holdoff: usize,
     /// Increment (Δa, Δλ, ΔD) of the last converged step: the secant predictor of dissipation control.
@@ -465,7 +467,8 @@ impl<'m, 'o> Runner<'m, 'o> {
             has_cohesive: model.laws.iter().any(|l| matches!(l, InterfaceLaw::Gbk(_))),
             dissipation_threshold: ctl
                 .dissipation_threshold
-                .or_else(|| default_dissipation_threshold(model)),
+                .or_else(|| default_dissipation_threshold(model))
+                .unwrap_or(f64::INFINITY),
             dissipation_holdoff: 0,
             last_increment: None,
             peak_load: 0.0,
@@ -1236,11 +1239,6 @@ impl<'m, 'o> Runner<'m, 'o> {
         }
     }
 
-    fn dissipation_threshold(&self) -> f64 {
-        self.dissipation_threshold
-            .unwrap_or(1e-4 * self.ledger.external_work.abs())
-    }
-
     /// Auto mode after a converged step.
     fn switch_after_success(&mut self, step_dissipation: f64, inelastic: bool) {
         let step = self.records.len() - 1;
@@ -1248,12 +1246,12 @@ impl<'m, 'o> Runner<'m, 'o> {
             Mode::Load if inelastic => Some(self.fallback()).filter(|m| *m != Mode::Load),
             Mode::Indirect | Mode::Displacement
                 if self.dissipation_holdoff == 0
-                    && step_dissipation > self.dissipation_threshold() =>
+                    && step_dissipation > self.dissipation_threshold =>
             {
                 self.sizes.dissipation = step_dissipation;
                 Some(Mode::Dissipation)
             }
-            Mode::Dissipation if self.sizes.dissipation < self.dissipation_threshold() => {
+            Mode::Dissipation if self.sizes.dissipation < self.dissipation_threshold => {
                 Some(self.fallback())
             }
             _ => None,
