@@ -8,7 +8,7 @@
 
 use crate::element::triangle;
 use crate::law::gbk::LawError;
-use crate::law::gbk::{GbkResponse, GbkState, Regime};
+use crate::law::gbk::{GbkResponse, GbkState, Regime, TrialBranch};
 use crate::linsolve::{Pattern, SolveError};
 use crate::model::{DofSlot, Model};
 use nalgebra::{Matrix2, SVector, Vector2};
@@ -69,6 +69,7 @@ impl Default for PointResult {
                 state: GbkState::default(),
                 dissipation: 0.0,
                 regime: Regime::Elastic,
+                branch: TrialBranch::Stiff,
             },
             jump: Vector2::zeros(),
             overshoot: 0.0,

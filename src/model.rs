@@ -139,6 +139,8 @@ impl InterfaceLaw {
                     state: *committed,
                     dissipation: 0.0,
                     regime: crate::law::gbk::Regime::Elastic,
+                    // a linear interface has one branch
+                    branch: crate::law::gbk::TrialBranch::Stiff,
                 })
             }
         }

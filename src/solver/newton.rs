@@ -157,11 +157,17 @@ impl<'m> System<'m> {
     }
 
     /// [`Self::evaluate`]; with `previous` (the point results of the previous iterate), a point whose regime
-    /// changed since then gets the secant (Broyden) update of its tangent through both states,
-    /// `D ← D + ((Δt − D Δu) Δuᵀ)/|Δu|²`. A consistent tangent is exact only on one side of a regime switch
-    /// (loading/unloading, contact, corner); at the many points that flip between two iterations of a
-    /// softening structure the secant spans the kink and stops Newton's method from cycling. Only the
-    /// matrix changes: the residual, and so the converged state, is exact.
+    /// or trial branch ([`crate::law::gbk::TrialBranch`]) changed since then gets the secant (Broyden)
+    /// update of its tangent through both states, `D ← D + ((Δt − D Δu) Δuᵀ)/|Δu|²`. A consistent tangent
+    /// is exact only on one side of such a switch (loading/unloading, contact, corner, the secant branch of
+    /// a damaged crack); at the points that flip between two iterations of a softening structure the secant
+    /// spans the kink and stops Newton's method from cycling. Only the matrix changes: the residual, and so
+    /// the converged state, is exact.
+    ///
+    /// The branch matters on its own: a fully damaged crack (`D = 1`) sliding closed in compression has
+    /// normal slope ≈ `k_n` while its trial is closed and ≈ 0 once its trial gap opens (the secant branch
+    /// `(1 − D) k_n`), with the same regime label; in the default Brazilian disc one such point made every
+    /// attempt of step 264 cycle at a relative residual of 3e-3 until this update was applied to it.
     fn evaluate_against(
         &mut self,
         committed: &[[GbkState; 2]],
@@ -182,7 +188,9 @@ impl<'m> System<'m> {
         if let Some(prev) = previous {
             for (now, before) in state.points.iter_mut().zip(prev) {
                 for (p, q) in now.iter_mut().zip(before) {
-                    if p.response.regime == q.response.regime {
+                    if p.response.regime == q.response.regime
+                        && p.response.branch == q.response.branch
+                    {
                         continue;
                     }
                     let du = p.jump - q.jump;
@@ -523,8 +531,9 @@ impl System<'_> {
     }
 }
 
-/// `CZFEM_DEBUG_POINTS=1` prints the points whose regime changed between iterations and scans the law
-/// between their two jumps for traction jumps (diagnostics).
+/// `CZFEM_DEBUG_POINTS=1` prints the points whose regime or trial branch changed between iterations (from
+/// the third) and scans the law between their two jumps for traction jumps, and the points whose tangent
+/// jumped within one regime and branch (diagnostics).
 fn debug_points() -> bool {
     static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *ON.get_or_init(|| std::env::var_os("CZFEM_DEBUG_POINTS").is_some())
@@ -538,16 +547,28 @@ fn debug_switches(
 ) {
     for (i, (p, q)) in prev.iter().zip(now).enumerate() {
         for k in 0..2 {
-            if p[k].response.regime == q[k].response.regime {
+            let (p, q, c) = (&p[k], &q[k], &committed[i][k]);
+            let (rp, rq) = (&p.response, &q.response);
+            if rp.regime == rq.regime && rp.branch == rq.branch {
+                // a large tangent jump within one regime and branch is a kink the labels do not see
+                let jump = (rp.tangent - rq.tangent).norm();
+                let size = rp.tangent.norm().max(rq.tangent.norm());
+                if jump > UNLABELLED_KINK * size {
+                    eprintln!(
+                        "      point {i}/{k}: {:?}/{:?} tangent jump {:.3} of its norm  D {:.4} κ {:.4e}  jump ({:.4e},{:.4e}) -> ({:.4e},{:.4e})  tangent {:?} -> {:?}",
+                        rq.regime, rq.branch, jump / size, c.d, c.kappa,
+                        p.jump[0], p.jump[1], q.jump[0], q.jump[1],
+                        rp.tangent.as_slice(), rq.tangent.as_slice()
+                    );
+                }
                 continue;
             }
-            let c = &committed[i][k];
             // largest traction jump along the segment between the two jumps
             let mut worst = (0.0, 0.0);
             let mut last: Option<nalgebra::Vector2<f64>> = None;
             for s in 0..=400 {
                 let x = s as f64 / 400.0;
-                let j = p[k].jump * (1.0 - x) + q[k].jump * x;
+                let j = p.jump * (1.0 - x) + q.jump * x;
                 if let Ok(r) = model.laws[i].update(c, j) {
                     if let Some(t0) = last {
                         let d: f64 = (r.traction - t0).norm();
@@ -559,15 +580,19 @@ fn debug_switches(
                 }
             }
             eprintln!(
-                "      point {i}/{k}: {:?} -> {:?}  open {} κ {:.4e} D {:.3}  jump ({:.4e},{:.4e}) -> ({:.4e},{:.4e})  t ({:.4e},{:.4e}) -> ({:.4e},{:.4e})  max Δt on segment {:.3e} at {:.3}",
-                p[k].response.regime, q[k].response.regime, c.open, c.kappa, c.d,
-                p[k].jump[0], p[k].jump[1], q[k].jump[0], q[k].jump[1],
-                p[k].response.traction[0], p[k].response.traction[1], q[k].response.traction[0], q[k].response.traction[1],
+                "      point {i}/{k}: {:?}/{:?} -> {:?}/{:?}  open {} κ {:.4e} D {:.3}  jump ({:.4e},{:.4e}) -> ({:.4e},{:.4e})  t ({:.4e},{:.4e}) -> ({:.4e},{:.4e})  max Δt on segment {:.3e} at {:.3}",
+                rp.regime, rp.branch, rq.regime, rq.branch, c.open, c.kappa, c.d,
+                p.jump[0], p.jump[1], q.jump[0], q.jump[1],
+                rp.traction[0], rp.traction[1], rq.traction[0], rq.traction[1],
                 worst.0, worst.1
             );
         }
     }
 }
+
+/// Relative tangent change between two iterates, within one regime and trial branch, that
+/// `CZFEM_DEBUG_POINTS=1` reports as a kink of the law that no label marks.
+const UNLABELLED_KINK: f64 = 0.05;
 
 /// `CZFEM_DEBUG_NEWTON=1` prints every iteration (diagnostics).
 fn debug_enabled() -> bool {

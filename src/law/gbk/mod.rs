@@ -71,6 +71,22 @@ pub enum Regime {
     FullySoftened,
 }
 
+/// Branch of the normal slope of the elastic rule at the trial jump (model.md, "Elastic rule"): the trial
+/// traction is linear in the jump within a branch, and its normal slope jumps between branches. Newton's
+/// method treats a change of branch between iterates like a change of [`Regime`] (a secant update of the
+/// point's tangent), since the return inherits the kink with the regime label unchanged.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TrialBranch {
+    /// `g < 0` at a damaged point (`D > 0`, `u_fc > 0`): the faces in contact, slope `k_n`, below a secant
+    /// branch.
+    Contact,
+    /// `0 ≤ g`, `D g < u_fc`: the secant towards the plastic offset, slope `(1 − D) k_n`.
+    Secant,
+    /// Slope `k_n` with no kink at `g = 0`: beyond the last inelastic gap `g_c = u_fc / D`, or a point
+    /// without a secant branch (undamaged), closed or open.
+    Stiff,
+}
+
 impl Regime {
     /// snake_case name (CSV output).
     pub fn name(self) -> &'static str {
@@ -100,6 +116,8 @@ pub struct GbkResponse {
     pub dissipation: f64,
     /// What happened.
     pub regime: Regime,
+    /// Branch of the elastic rule at the trial jump.
+    pub branch: TrialBranch,
 }
 
 /// Largest accepted `k·|u|` in units of `max(c0, σt0)`: beyond, the jump is refused as non-physical (a
@@ -235,6 +253,7 @@ fn elastic_response(p: &GbkParams, committed: &GbkState, tr: &trial::Trial) -> G
         },
         dissipation: 0.0,
         regime: Regime::Elastic,
+        branch: tr.branch,
     }
 }
 
@@ -347,6 +366,7 @@ pub fn gbk_update(
         state: s,
         dissipation,
         regime,
+        branch: tr.branch,
     })
 }
 
@@ -398,6 +418,44 @@ pub fn gbk_mode(p: &GbkParams, state: &GbkState) -> i8 {
 mod tests {
     use super::*;
     use crate::law::spec::CohesiveSpec;
+
+    /// A fully damaged crack (D = 1) closed and sliding in compression keeps its regime when its trial gap
+    /// opens by a nanometre, but its trial branch changes (contact → secant) and its normal slope falls
+    /// from the order of k_n to nearly 0: the kink that Newton's secant update must see
+    /// (`solver::newton`, the branch test beside the regime test).
+    #[test]
+    fn trial_branch_marks_the_contact_kink_of_a_damaged_sliding_crack() {
+        let p = GbkParams::new(&CohesiveSpec::sr1(), 1e13, 4e12).unwrap();
+        let committed = GbkState {
+            u_pn: 1e-7,
+            u_fc: 2.5e-8,
+            d: 1.0,
+            kappa: 2e-7,
+            ..Default::default()
+        };
+        let at = |dg: f64| gbk_update(&p, &committed, Vector2::new(1e-7 + dg, 2e-6)).unwrap();
+        let (closed, open) = (at(-1e-9), at(1e-9));
+        assert_eq!(closed.regime, Regime::CompressionShear);
+        assert_eq!(open.regime, Regime::CompressionShear);
+        assert_eq!(
+            (closed.branch, open.branch),
+            (TrialBranch::Contact, TrialBranch::Secant)
+        );
+        assert!(open.traction.x < 0.0, "{:?}", open.traction);
+        // the traction is continuous across g = 0 (to the slope times the 2 nm apart) ...
+        assert!(
+            (closed.traction - open.traction).norm() <= 2e-9 * p.kn,
+            "{:?} vs {:?}",
+            closed.traction,
+            open.traction
+        );
+        // ... but its normal slope is not
+        let (kc, ko) = (closed.tangent[(0, 0)], open.tangent[(0, 0)]);
+        assert!(
+            kc > 0.1 * p.kn && ko.abs() < 1e-3 * p.kn,
+            "{kc:e} vs {ko:e}"
+        );
+    }
 
     /// IMPL-EX consistency: prescribing a return's own inelastic increment reproduces its traction at the
     /// same jump (to round-off), with the elastic rule's tangent; a zero increment is the elastic rule.

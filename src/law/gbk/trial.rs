@@ -3,7 +3,7 @@
 use nalgebra::Vector2;
 
 use super::params::GbkParams;
-use super::GbkState;
+use super::{GbkState, TrialBranch};
 
 /// The elastic rule evaluated at one jump.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -16,17 +16,26 @@ pub(crate) struct Trial {
     pub u_f: f64,
     /// Gap relative to the plastic offset, g = u_n − u_pn (m).
     pub g: f64,
+    /// Which branch of the rule `g` lies on.
+    pub branch: TrialBranch,
 }
 
 pub(crate) fn elastic_rule(p: &GbkParams, q: &GbkState, u: &Vector2<f64>) -> Trial {
     let g = u.x - q.u_pn;
     let tau = p.ks * (u.y - q.u_ps);
     if g < 0.0 {
+        // contact; a kink of the normal slope at g = 0 only where a secant branch lies above it
+        let branch = if q.d > 0.0 && q.u_fc > 0.0 {
+            TrialBranch::Contact
+        } else {
+            TrialBranch::Stiff
+        };
         return Trial {
             t: Vector2::new(p.kn * g, tau),
             k_nn: p.kn,
             u_f: 0.0,
             g,
+            branch,
         };
     }
     let dg = q.d * g;
@@ -37,6 +46,7 @@ pub(crate) fn elastic_rule(p: &GbkParams, q: &GbkState, u: &Vector2<f64>) -> Tri
             k_nn: (1.0 - q.d) * p.kn,
             u_f: dg,
             g,
+            branch: TrialBranch::Secant,
         }
     } else {
         // beyond the last inelastic gap g_c = u_fc / D: stiff again
@@ -45,6 +55,7 @@ pub(crate) fn elastic_rule(p: &GbkParams, q: &GbkState, u: &Vector2<f64>) -> Tri
             k_nn: p.kn,
             u_f: q.u_fc,
             g,
+            branch: TrialBranch::Stiff,
         }
     }
 }
@@ -137,11 +148,28 @@ mod tests {
         // contact
         let c = elastic_rule(&p, &q, &Vector2::new(0.0, 0.0));
         assert_eq!((c.t.x, c.k_nn, c.u_f), (-1e7, 1e13, 0.0));
-        // secant up to g_c = 4e-6, stiff beyond; continuous at g_c
+        assert_eq!(c.branch, TrialBranch::Contact);
+        // secant from g = 0 up to g_c = 4e-6, stiff beyond; continuous at g_c
+        let o = elastic_rule(&p, &q, &Vector2::new(1e-6, 0.0));
+        assert_eq!(
+            (o.t.x, o.k_nn, o.branch),
+            (0.0, 0.5e13, TrialBranch::Secant)
+        );
         let s = elastic_rule(&p, &q, &Vector2::new(1e-6 + 3e-6, 0.0));
         assert!((s.t.x - 0.5e13 * 3e-6).abs() < 1e-6 && s.k_nn == 0.5e13);
+        assert_eq!(s.branch, TrialBranch::Secant);
         let a = elastic_rule(&p, &q, &Vector2::new(1e-6 + 4e-6 * (1.0 - 1e-12), 0.0));
         let b = elastic_rule(&p, &q, &Vector2::new(1e-6 + 4e-6 * (1.0 + 1e-12), 0.0));
         assert!((a.t.x - b.t.x).abs() < 1e-2 && b.k_nn == 1e13);
+        assert_eq!(
+            (a.branch, b.branch),
+            (TrialBranch::Secant, TrialBranch::Stiff)
+        );
+        // an undamaged point has one slope, k_n, closed or open: one branch
+        let fresh = GbkState::default();
+        for g in [-1e-7, 1e-7] {
+            let u = elastic_rule(&p, &fresh, &Vector2::new(g, 0.0));
+            assert_eq!((u.k_nn, u.branch), (1e13, TrialBranch::Stiff));
+        }
     }
 }
