@@ -1,14 +1,18 @@
 //! Rescue steps (`control.rescue = true`, `solver::path::RESCUE_AFTER_ATTEMPTS`): the coarse Brazilian disc
 //! (cases/brazilian.toml remeshed at h = 4 mm by gmsh, which must be on PATH) where Newton's method stops
-//! at 48 % of the peak (at 92 % before the dissipation threshold of 2026-12-15). With rescue steps the path
-//! goes on further into the post-peak tail.
+//! at 40 % of the peak (48 % before the trial-branch secant update of 2026-12-15, 92 % before the
+//! dissipation threshold of the same day). With rescue steps the path goes on further into the post-peak
+//! tail.
 //!
 //! Checked: the path up to the first rescue step is the one without rescue (a rescue changes nothing before
 //! it is needed); rescue steps happen after the peak and are listed in summary.json; the run gets below
 //! 80 % of the peak; the energy ledger's imbalance stays below 2 % at every step (rescue steps are first-order;
 //! the run stops before a rescue step would exceed `RESCUE_MAX_IMBALANCE` = 1 %; implicit steps add the
-//! accuracy control's share). Measured on 2026-12-15: 37 % of the peak, worst imbalance 9.97e-3, 291 rescue
-//! steps from step 537 (827 steps in all); without rescue 48 %.
+//! accuracy control's share). Measured on 2026-12-15: 39.1 % of the peak, worst imbalance 9.93e-3, 378
+//! rescue steps from step 329 (814 steps in all); without rescue 40.1 % (step 476). The rescue steps start
+//! earlier than Newton's method stops (after 8 failed attempts at step 329, which a ninth implicit attempt
+//! under another mode would pass) and then cluster at a fixed lateral expansion (docs/solver.md, known
+//! issue 3), so on this mesh they gain little.
 
 use czfem::case::Case;
 use czfem::run::RunResult;
