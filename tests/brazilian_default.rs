@@ -1,0 +1,56 @@
+//! The default Brazilian disc (`cases/brazilian.toml` on its committed h = 1 mm mesh, 29 260 equations) is
+//! followed past the peak with implicit Newton steps only (`control.rescue = false`) until the load has
+//! fallen below 65 % of the peak (the case's stop edited from 20 % to 65 % to keep the test near two
+//! minutes).
+//!
+//! What it guards: until 2026-12-15 every attempt at the step where the load reached 74 % of the peak
+//! (2835 N) cycled at a relative residual of 3e-3. One fully damaged interface (D = 1) sliding closed in
+//! compression alternated between a closed and an open trial gap; its normal slope jumps there from ~k_n to
+//! ~0 with the regime label unchanged, so the secant update at switches (`solver::newton`) did not see it.
+//! With the trial branch in that test the implicit path goes on to 34.6 % of the peak (README, Results).
+//! Measured with the solver before the fix and this case: stopped at step 206, 2835 N, "could not be
+//! completed by any control mode". Units: N, J.
+
+use czfem::case::Case;
+
+mod common;
+
+#[test]
+fn default_disc_is_followed_implicitly_below_65_percent_of_the_peak() {
+    let mut case =
+        Case::load(&common::root().join("cases/brazilian.toml")).expect("brazilian.toml loads");
+    case.control.rescue = false;
+    case.stop.load_fraction = Some(0.65);
+    let r = common::run_quiet(&case, None, "brazilian_default", "implicit_to_65");
+    let s = &r.summary;
+    let records = &r.outcome.records;
+    let last = records.last().expect("records");
+    let fraction = last.load_n / s.peak_load_N;
+    let (worst, at) = common::largest_energy_imbalance(records);
+    eprintln!(
+        "default disc, implicit: peak {:.1} N at step {}, {} steps, {} Newton iterations, last load {:.1} % of the \
+         peak, largest |imbalance| {worst:.2e} at step {at}, {:.0} s, status `{}`",
+        s.peak_load_N,
+        s.peak_step,
+        s.steps,
+        s.newton_iterations,
+        100.0 * fraction,
+        s.wall_s,
+        s.status
+    );
+    assert_eq!(
+        s.status,
+        "completed",
+        "the implicit path stopped at {:.1} % of the peak",
+        100.0 * fraction
+    );
+    assert!(s.rescue_steps.is_empty());
+    assert!(fraction < 0.65, "{fraction}");
+    // the Brazilian strength of the default run (README, Results): 2P/(πDt) = 1.940 MPa = 0.97 σt0
+    let strength = s.brazilian_strength_Pa.expect("brazilian strength");
+    assert!(
+        (strength - 1.94e6).abs() < 0.01e6,
+        "2P/(πDt) = {strength:.4e} Pa"
+    );
+    assert!(worst < 0.01, "energy imbalance {worst:.3e} at step {at}");
+}
