@@ -188,9 +188,7 @@ impl<'m> System<'m> {
         if let Some(prev) = previous {
             for (now, before) in state.points.iter_mut().zip(prev) {
                 for (p, q) in now.iter_mut().zip(before) {
-                    if p.response.regime == q.response.regime
-                        && p.response.branch == q.response.branch
-                    {
+                    if p.response.same_piece(&q.response) {
                         continue;
                     }
                     let du = p.jump - q.jump;
@@ -549,7 +547,7 @@ fn debug_switches(
         for k in 0..2 {
             let (p, q, c) = (&p[k], &q[k], &committed[i][k]);
             let (rp, rq) = (&p.response, &q.response);
-            if rp.regime == rq.regime && rp.branch == rq.branch {
+            if rp.same_piece(rq) {
                 // a large tangent jump within one regime and branch is a kink the labels do not see
                 let jump = (rp.tangent - rq.tangent).norm();
                 let size = rp.tangent.norm().max(rq.tangent.norm());

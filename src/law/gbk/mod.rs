@@ -120,6 +120,14 @@ pub struct GbkResponse {
     pub branch: TrialBranch,
 }
 
+impl GbkResponse {
+    /// Whether `other` lies on the same smooth piece of the law as `self`: the same regime and the same
+    /// trial branch. Between two such responses the tangent is consistent; across pieces it has a kink.
+    pub fn same_piece(&self, other: &GbkResponse) -> bool {
+        self.regime == other.regime && self.branch == other.branch
+    }
+}
+
 /// Largest accepted `k·|u|` in units of `max(c0, σt0)`: beyond, the jump is refused as non-physical (a
 /// diverging global iteration) with [`LawError::BadInput`]; below, every return is well conditioned.
 pub const MAX_JUMP_SCALE: f64 = 1e12;
