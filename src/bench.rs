@@ -132,6 +132,12 @@ pub struct BenchRow {
     pub numeric_s: f64,
     /// Two-column solve [`LuSolver::solve_in_place`].
     pub solve_s: f64,
+    /// The factorisation of the same tangent made unsymmetric (the off-diagonal entries above the diagonal
+    /// scaled by up to 1 %, as a softened cohesive tangent is): `"frontal_lu"` or `"lu"`.
+    pub unsymmetric_factorisation: String,
+    /// Numeric factorisation and two-column solve of that unsymmetric tangent.
+    pub unsymmetric_numeric_s: f64,
+    pub unsymmetric_solve_s: f64,
     /// The whole elastic run without output (`run_path`: set-up, predictor, load step), once.
     pub run_s: f64,
     /// Peak resident memory of the process (`VmHWM`), when the platform reports it.
@@ -153,7 +159,7 @@ impl fmt::Display for BenchTable {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
-            "{:>7} {:>8} {:>8} {:>8} {:>9} {:>8} {:>9} {:>8} {:>8} {:>8} {:>8} {:>8} {:>7} {:>8}",
+            "{:>7} {:>8} {:>8} {:>8} {:>9} {:>8} {:>9} {:>8} {:>8} {:>8} {:>8} {:>10} {:>8} {:>8} {:>8} {:>7} {:>8}",
             "h (mm)",
             "tri",
             "iface",
@@ -165,6 +171,9 @@ impl fmt::Display for BenchTable {
             "symbolic",
             "numeric",
             "solve",
+            "unsym",
+            "num-u",
+            "solve-u",
             "run",
             "asm/num",
             "peak MB"
@@ -172,7 +181,7 @@ impl fmt::Display for BenchTable {
         for r in &self.0 {
             writeln!(
                 f,
-                "{:>7.2} {:>8} {:>8} {:>8} {:>9} {:>8} {:>9.4} {:>8.4} {:>8.4} {:>8.4} {:>8.4} {:>8.3} {:>7.3} {:>8}",
+                "{:>7.2} {:>8} {:>8} {:>8} {:>9} {:>8} {:>9.4} {:>8.4} {:>8.4} {:>8.4} {:>8.4} {:>10} {:>8.4} {:>8.4} {:>8.3} {:>7.3} {:>8}",
                 r.h_m * 1e3,
                 r.triangles,
                 r.interfaces,
@@ -184,6 +193,9 @@ impl fmt::Display for BenchTable {
                 r.symbolic_s,
                 r.numeric_s,
                 r.solve_s,
+                r.unsymmetric_factorisation,
+                r.unsymmetric_numeric_s,
+                r.unsymmetric_solve_s,
                 r.run_s,
                 r.assembly_over_factorisation(),
                 r.peak_memory_bytes
@@ -311,6 +323,33 @@ pub fn measure(h: f64, repeats: usize, method: Method) -> Result<BenchRow, Bench
     }
     let factorisation = lu.factorisation().map_or("none", |f| f.name()).to_string();
     let factor_entries = lu.cholesky_factor_entries();
+
+    // The same tangent made unsymmetric in its values, as softening makes it.
+    let pattern = &assembler.pattern;
+    let mut unsymmetric = values.clone();
+    for c in 0..pattern.n {
+        for k in pattern.col_ptr[c] as usize..pattern.col_ptr[c + 1] as usize {
+            let r = pattern.row_idx[k] as usize;
+            if r < c {
+                unsymmetric[k] *= 1.0 + 1e-2 * (((r * 7 + c * 3) % 5) as f64 / 5.0);
+            }
+        }
+    }
+    let (mut unsym_numeric_t, mut unsym_solve_t) = (Vec::new(), Vec::new());
+    for _ in 0..repeats {
+        let t = Instant::now();
+        lu.refactorize(&unsymmetric)?;
+        unsym_numeric_t.push(t.elapsed().as_secs_f64());
+        rhs[..n].copy_from_slice(&model.reference_load);
+        rhs[n..]
+            .iter_mut()
+            .enumerate()
+            .for_each(|(i, v)| *v = ((i % 7) as f64) - 3.0);
+        let t = Instant::now();
+        lu.solve_in_place(&mut rhs, 2)?;
+        unsym_solve_t.push(t.elapsed().as_secs_f64());
+    }
+    let unsymmetric_factorisation = lu.factorisation().map_or("none", |f| f.name()).to_string();
     drop(lu);
 
     let settings = PathSettings {
@@ -341,6 +380,9 @@ pub fn measure(h: f64, repeats: usize, method: Method) -> Result<BenchRow, Bench
         symbolic_s: median(symbolic_t),
         numeric_s: median(numeric_t),
         solve_s: median(solve_t),
+        unsymmetric_factorisation,
+        unsymmetric_numeric_s: median(unsym_numeric_t),
+        unsymmetric_solve_s: median(unsym_solve_t),
         run_s,
         peak_memory_bytes: crate::output::summary::peak_memory_bytes(),
     })
@@ -518,6 +560,7 @@ mod tests {
         // h = 4 mm: ~400 triangles, well under a second; needs gmsh on PATH.
         let row = measure(4e-3, 1, Method::Auto).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(row.factorisation, "cholesky");
+        assert_eq!(row.unsymmetric_factorisation, "frontal_lu");
         assert!(row.triangles > 100 && row.interfaces > row.triangles);
         // Three copies per triangle, two components, minus the held and tied copies, plus the jaw master.
         assert!(row.dofs <= 6 * row.triangles + 1 && row.dofs > 5 * row.triangles);
@@ -528,6 +571,8 @@ mod tests {
             row.symbolic_s,
             row.numeric_s,
             row.solve_s,
+            row.unsymmetric_numeric_s,
+            row.unsymmetric_solve_s,
             row.run_s,
         ] {
             assert!(t > 0.0 && t.is_finite());
@@ -540,6 +585,7 @@ mod tests {
         assert!(text.contains(&row.dofs.to_string()));
         let lu = measure(4e-3, 1, Method::Lu).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(lu.factorisation, "lu");
+        assert_eq!(lu.unsymmetric_factorisation, "lu");
         assert_eq!((lu.dofs, lu.nonzeros), (row.dofs, row.nonzeros));
     }
 }

@@ -209,6 +209,7 @@ pub fn run(case: &Case, options: &RunOptions) -> Result<RunResult, Error> {
     summary.rescue_steps = outcome.rescue_steps.clone();
     summary.nonzeros = writer.nonzeros;
     summary.factorisations = writer.factorisations;
+    summary.lu_fallbacks = writer.lu_fallbacks;
     summary.assembly_s = writer.assembly_s;
     summary.factorisation_s = writer.factorisation_s;
     summary.peak_load_N = peak.load_n;

@@ -58,6 +58,7 @@ pub struct RunWriter<'m> {
     /// Solver statistics copied at every step.
     pub nonzeros: usize,
     pub factorisations: usize,
+    pub lu_fallbacks: usize,
     pub assembly_s: f64,
     pub factorisation_s: f64,
 }
@@ -101,6 +102,7 @@ impl<'m> RunWriter<'m> {
             specimen: crate::run::specimen_size(case, model),
             nonzeros: 0,
             factorisations: 0,
+            lu_fallbacks: 0,
             assembly_s: 0.0,
             factorisation_s: 0.0,
         })
@@ -371,6 +373,7 @@ impl Observer for RunWriter<'_> {
         let rec = view.record;
         self.nonzeros = view.system.assembler.nnz();
         self.factorisations = view.system.factorisations;
+        self.lu_fallbacks = view.system.lu.frontal_refusals();
         self.assembly_s = view.system.time_assembly;
         self.factorisation_s = view.system.time_factor;
         self.records.push(rec.clone());

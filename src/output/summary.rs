@@ -24,6 +24,9 @@ pub struct Summary {
     pub steps: usize,
     pub newton_iterations: usize,
     pub factorisations: usize,
+    /// Tangents the multifrontal LU refused (a weak pivot inside a supernode) and faer's LU factorised
+    /// (`linsolve::frontal`).
+    pub lu_fallbacks: usize,
     pub cutbacks: usize,
     /// Converged steps rejected by the energy-accuracy test and retried smaller.
     pub accuracy_rejections: usize,

@@ -7,14 +7,20 @@
 //! - **Cholesky** `LLᵀ` (supernodal, AMD ordering of the symmetric pattern) when the values are symmetric
 //!   (to `1e-12 √(a_ii a_jj)` per entry) and positive definite: every elastic tangent and every tangent of a
 //!   cohesive model before softening. Its fill is that of `A`, not of `AᵀA`.
-//! - **LU** with partial pivoting (supernodal, COLAMD ordering, the row/column structure planned on `AᵀA`)
-//!   otherwise. Its symbolic analysis is done on the first matrix that needs it and kept; a matrix that is
-//!   symmetric but not positive definite (Cholesky meets a non-positive pivot) is factorised by LU, and so
-//!   are all later ones (the tangent of a softening model rarely returns to definiteness).
+//! - **LU** otherwise: first the multifrontal LU of [`frontal`] on the same symmetric structure (AMD
+//!   ordering, the Cholesky factor's supernodes; rows swapped only within a supernode), several times
+//!   cheaper than faer's LU on these matrices (docs/benchmark.md). When that refuses a pivot (the best one
+//!   inside its supernode below [`frontal::PIVOT_THRESHOLD`] × its column), faer's LU with partial
+//!   pivoting (supernodal, COLAMD ordering, the row/column structure planned on `AᵀA`) factorises that
+//!   matrix. A matrix that is symmetric but not positive definite (Cholesky meets a non-positive pivot) is
+//!   factorised by LU, and so are all later ones (the tangent of a softening model rarely returns to
+//!   definiteness). Each analysis is done on the first matrix that needs it and kept.
 //!
-//! [`Method::Lu`] forces the LU path (the reference, and for measurements). Right-hand sides are
+//! [`Method::Lu`] forces faer's LU (the reference, and for measurements). Right-hand sides are
 //! column-major blocks, solved in place. Systems below [`PARALLEL_FACTORISATION_MIN_EQUATIONS`] are
 //! factorised and solved on one thread, larger ones on rayon's threads (measured, see the constant).
+
+pub mod frontal;
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
@@ -24,6 +30,7 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::linalg::lu::{factorize_symbolic_lu, NumericLu, SymbolicLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{MatMut, Par, Side};
+use frontal::FrontalLu;
 
 /// Errors of the linear solver.
 #[derive(Debug, thiserror::Error)]
@@ -106,6 +113,15 @@ impl Pattern {
         SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, &self.row_idx)
     }
 
+    /// `‖A‖∞`, the largest absolute row sum of the matrix with values `vals`.
+    pub fn row_sum_max(&self, vals: &[f64]) -> f64 {
+        let mut rows = vec![0.0f64; self.n];
+        for (&r, v) in self.row_idx.iter().zip(vals) {
+            rows[r as usize] += v.abs();
+        }
+        rows.into_iter().fold(0.0, f64::max)
+    }
+
     /// `y = A x` for the values `vals` of this pattern.
     pub fn mul_vec(&self, vals: &[f64], x: &[f64], y: &mut [f64]) {
         y.iter_mut().for_each(|v| *v = 0.0);
@@ -124,7 +140,7 @@ pub enum Method {
     /// Cholesky for symmetric positive definite values, LU otherwise (module documentation).
     #[default]
     Auto,
-    /// Always LU (COLAMD ordering).
+    /// Always faer's LU (COLAMD ordering, planned on `AᵀA`).
     Lu,
 }
 
@@ -132,14 +148,18 @@ pub enum Method {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Factorisation {
     Cholesky,
+    /// The multifrontal LU on the symmetric structure ([`frontal`]).
+    FrontalLu,
+    /// faer's LU with partial pivoting.
     Lu,
 }
 
 impl Factorisation {
-    /// `"cholesky"` or `"lu"`.
+    /// `"cholesky"`, `"frontal_lu"` or `"lu"`.
     pub fn name(self) -> &'static str {
         match self {
             Factorisation::Cholesky => "cholesky",
+            Factorisation::FrontalLu => "frontal_lu",
             Factorisation::Lu => "lu",
         }
     }
@@ -169,7 +189,14 @@ pub struct LuSolver {
     /// Position of the diagonal entry of every column.
     diagonal: Vec<u32>,
     cholesky: Option<CholeskyPart>,
+    frontal: Option<FrontalLu>,
     lu: Option<LuPart>,
+    /// Matrices the multifrontal LU refused (a zero pivot, or an inaccurate solution) and faer's LU
+    /// factorised, and the iterative refinement steps done on its solutions.
+    frontal_refusals: usize,
+    refinements: usize,
+    /// `‖A‖∞` of the matrix the multifrontal LU factorised.
+    norm_inf: f64,
     /// Set once a symmetric matrix was not positive definite: LU from then on.
     cholesky_failed: bool,
     factorised: Option<Factorisation>,
@@ -189,6 +216,15 @@ const SYMMETRY_TOLERANCE: f64 = 1e-12;
 /// a softened fracture tangent 0.097 s against 0.14 s) and at 117 676 (0.112 s against 0.147 s), two threads
 /// at 308 836 (0.44 s against 0.70 s).
 pub const PARALLEL_FACTORISATION_MIN_EQUATIONS: usize = 200_000;
+
+/// A multifrontal solution whose normwise backward error exceeds this is refined (a stable LU gives a few
+/// 1e-16; measured on the default disc's tangents: see docs/benchmark.md).
+pub const REFINE_ABOVE: f64 = 1e-14;
+/// Refinement steps at most per right-hand side.
+pub const MAX_REFINEMENTS: usize = 2;
+/// A multifrontal solution still less accurate than this after refinement: the matrix is factorised by
+/// faer's LU with partial pivoting instead.
+pub const BACKWARD_ERROR_LIMIT: f64 = 1e-11;
 
 impl LuSolver {
     /// Symbolic analysis of `pattern` (done once per pattern) for [`Method::Auto`].
@@ -236,7 +272,11 @@ impl LuSolver {
             transpose,
             diagonal,
             cholesky: None,
+            frontal: None,
             lu: None,
+            frontal_refusals: 0,
+            refinements: 0,
+            norm_inf: 0.0,
             cholesky_failed: false,
             factorised: None,
             last_values: Vec::new(),
@@ -367,6 +407,28 @@ impl LuSolver {
         self.cholesky_failed = fallback;
     }
 
+    /// Number of matrices the multifrontal LU refused (a pivot too small inside its supernode), which faer's
+    /// LU factorised instead.
+    pub fn frontal_refusals(&self) -> usize {
+        self.frontal_refusals
+    }
+
+    /// Replaces the multifrontal analysis (tests: one built on other supernodes).
+    #[cfg(test)]
+    pub(crate) fn set_frontal(&mut self, frontal: FrontalLu) {
+        self.frontal = Some(frontal);
+    }
+
+    /// Iterative refinement steps done on the multifrontal LU's solutions.
+    pub fn refinements(&self) -> usize {
+        self.refinements
+    }
+
+    /// Stored entries of the multifrontal LU's `L` and `U`, once it has been prepared.
+    pub fn frontal_factor_entries(&self) -> Option<usize> {
+        self.frontal.as_ref().map(|f| f.factor_entries())
+    }
+
     /// Number of [`Self::factorize`] calls that kept the previous factorisation.
     pub fn reused_factorisations(&self) -> usize {
         self.reused
@@ -393,6 +455,23 @@ impl LuSolver {
                 }
             }
         }
+        if self.method == Method::Auto && !self.transpose.is_empty() {
+            if self.frontal.is_none() {
+                self.frontal = Some(FrontalLu::new(&self.pattern, &self.transpose)?);
+            }
+            if let Some(frontal) = self.frontal.as_mut() {
+                self.norm_inf = self.pattern.row_sum_max(vals);
+                match frontal.factorize(vals) {
+                    Ok(()) => return Ok(Factorisation::FrontalLu),
+                    Err(frontal::FrontalError::ZeroPivot { .. }) => self.frontal_refusals += 1,
+                }
+            }
+        }
+        self.factorize_faer_lu(vals)
+    }
+
+    /// faer's LU with partial pivoting of `vals` (its analysis is made on first use).
+    fn factorize_faer_lu(&mut self, vals: &[f64]) -> Result<Factorisation, SolveError> {
         if self.lu.is_none() {
             self.lu = Some(self.lu_symbolic()?);
         }
@@ -418,7 +497,12 @@ impl LuSolver {
     }
 
     /// Solves `A X = B` in place for the `ncols` column-major right-hand sides in `rhs` (length `n·ncols`).
-    pub fn solve_in_place(&self, rhs: &mut [f64], ncols: usize) -> Result<(), SolveError> {
+    ///
+    /// A solution of the multifrontal LU is checked: its normwise backward error
+    /// `‖b − A x‖∞ / (‖A‖∞ ‖x‖∞ + ‖b‖∞)` above [`REFINE_ABOVE`] gets up to [`MAX_REFINEMENTS`] steps of iterative
+    /// refinement, and if it is still above [`BACKWARD_ERROR_LIMIT`] the matrix is factorised again by faer's
+    /// LU with partial pivoting (counted in [`Self::frontal_refusals`]) and solved by that.
+    pub fn solve_in_place(&mut self, rhs: &mut [f64], ncols: usize) -> Result<(), SolveError> {
         let n = self.pattern.n;
         let Some(which) = self.factorised else {
             return Err(SolveError::Numeric(
@@ -431,7 +515,63 @@ impl LuSolver {
                 rhs.len()
             )));
         }
-        let mat = MatMut::from_column_major_slice_mut(rhs, n, ncols);
+        if which == Factorisation::FrontalLu {
+            let b = rhs.to_vec();
+            self.solve_with(which, rhs, ncols)?;
+            if self.refine(&b, rhs, ncols)? <= BACKWARD_ERROR_LIMIT {
+                return Ok(());
+            }
+            // Unstable without pivoting across supernodes: faer's LU for this matrix.
+            self.frontal_refusals += 1;
+            let vals = std::mem::take(&mut self.last_values);
+            let result = self.factorize_faer_lu(&vals);
+            self.last_values = vals;
+            self.factorised = None;
+            result?;
+            self.factorised = Some(Factorisation::Lu);
+            rhs.copy_from_slice(&b);
+            return self.solve_with(Factorisation::Lu, rhs, ncols);
+        }
+        self.solve_with(which, rhs, ncols)
+    }
+
+    /// Iterative refinement of the multifrontal solutions `x` of `A x = b` (column-major, `ncols`
+    /// columns); returns the largest backward error left.
+    fn refine(&mut self, b: &[f64], x: &mut [f64], ncols: usize) -> Result<f64, SolveError> {
+        let n = self.pattern.n;
+        let mut r = vec![0.0; n];
+        let mut worst = 0.0f64;
+        for col in 0..ncols {
+            let (bc, xc) = (&b[col * n..(col + 1) * n], &mut x[col * n..(col + 1) * n]);
+            let mut refinements = 0;
+            loop {
+                self.pattern.mul_vec(&self.last_values, xc, &mut r);
+                r.iter_mut().zip(bc).for_each(|(r, b)| *r = b - *r);
+                let norm = |v: &[f64]| v.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                let eta = norm(&r) / (self.norm_inf * norm(xc) + norm(bc)).max(f64::MIN_POSITIVE);
+                if !eta.is_finite() {
+                    return Err(SolveError::NotFinite);
+                }
+                if eta <= REFINE_ABOVE || refinements == MAX_REFINEMENTS {
+                    worst = worst.max(eta);
+                    break;
+                }
+                self.solve_with(Factorisation::FrontalLu, &mut r, 1)?;
+                xc.iter_mut().zip(&r).for_each(|(x, d)| *x += d);
+                refinements += 1;
+                self.refinements += 1;
+            }
+        }
+        Ok(worst)
+    }
+
+    fn solve_with(
+        &self,
+        which: Factorisation,
+        rhs: &mut [f64],
+        ncols: usize,
+    ) -> Result<(), SolveError> {
+        let n = self.pattern.n;
         match which {
             Factorisation::Cholesky => {
                 let Some(ch) = self.cholesky.as_ref() else {
@@ -442,10 +582,16 @@ impl LuSolver {
                         .map_err(|_| SolveError::Numeric("out of memory".into()))?;
                 LltRef::new(&ch.symbolic, &ch.values).solve_in_place_with_conj(
                     faer::Conj::No,
-                    mat,
+                    MatMut::from_column_major_slice_mut(rhs, n, ncols),
                     self.par,
                     MemStack::new(&mut buf),
                 );
+            }
+            Factorisation::FrontalLu => {
+                let Some(frontal) = self.frontal.as_ref() else {
+                    return Err(SolveError::Numeric("frontal LU factor missing".into()));
+                };
+                frontal.solve_in_place(rhs, ncols);
             }
             Factorisation::Lu => {
                 let Some(lu) = self.lu.as_ref() else {
@@ -459,7 +605,7 @@ impl LuSolver {
                         .map_err(|_| SolveError::Numeric("out of memory".into()))?;
                 lu_ref.solve_in_place_with_conj(
                     faer::Conj::No,
-                    mat,
+                    MatMut::from_column_major_slice_mut(rhs, n, ncols),
                     self.par,
                     MemStack::new(&mut buf),
                 );
@@ -652,10 +798,11 @@ mod tests {
             solve_with(Method::Auto, &p, &v, &b).1,
             Factorisation::Cholesky
         );
-        // A real asymmetry (the cohesive tangent after softening): LU, and the solution is right.
+        // A real asymmetry (the cohesive tangent after softening): the multifrontal LU, and the solution
+        // is right.
         v[k] *= 1.0 + 1e-6;
         let (x, f) = solve_with(Method::Auto, &p, &v, &b);
-        assert_eq!(f, Factorisation::Lu);
+        assert_eq!(f, Factorisation::FrontalLu);
         assert!(residual(&p, &v, &x, &b) < 1e-13);
     }
 
@@ -673,14 +820,14 @@ mod tests {
         s.factorize(&spd).unwrap();
         assert_eq!(s.factorisation(), Some(Factorisation::Cholesky));
         s.factorize(&indefinite).unwrap();
-        assert_eq!(s.factorisation(), Some(Factorisation::Lu));
+        assert_eq!(s.factorisation(), Some(Factorisation::FrontalLu));
         let mut x = b.clone();
         s.solve_in_place(&mut x, 1).unwrap();
         assert!(residual(&p, &indefinite, &x, &b) < 1e-12);
         // Positive definite again: LU is kept (sticky), still correct.
         let spd2: Vec<f64> = spd.iter().map(|a| 2.0 * a).collect();
         s.factorize(&spd2).unwrap();
-        assert_eq!(s.factorisation(), Some(Factorisation::Lu));
+        assert_eq!(s.factorisation(), Some(Factorisation::FrontalLu));
         let mut x = b.clone();
         s.solve_in_place(&mut x, 1).unwrap();
         assert!(residual(&p, &spd2, &x, &b) < 1e-13);

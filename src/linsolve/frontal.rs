@@ -1,0 +1,940 @@
+//! Multifrontal LU of a matrix with a symmetric pattern and unsymmetric values, planned on the symmetric
+//! structure (AMD ordering, the supernodes of the Cholesky factor), pivoting only within a supernode.
+//!
+//! Why: faer 0.24's sparse LU plans its fill on `AᵀA` (COLAMD, column elimination tree), which for a
+//! structurally symmetric FE matrix is several times the fill of `A` itself (docs/benchmark.md). The
+//! cohesive tangent after softening is unsymmetric in its values only, and close to a symmetric positive
+//! definite matrix (bulk and interface stiffnesses dominate; softening slopes are ~1e-3 of `k_n`): the LU
+//! with the Cholesky factor's structure (`L` has the pattern of the Cholesky factor, `U` its transpose) is
+//! stable there. Every supernode is eliminated from a dense frontal matrix, its rows permuted only among
+//! the supernode's own columns (partial pivoting inside the block, no delayed pivots). A zero or non-finite
+//! pivot is refused ([`FrontalError::ZeroPivot`]); stability is checked where it matters, on every solve,
+//! by [`super::LuSolver`] (backward error, iterative refinement, else faer's LU with partial pivoting).
+//!
+//! Unknowns and equations keep the pattern's numbering outside this module; inside, everything is in the
+//! fill-reducing order `new = perm_inv[old]`.
+
+use super::{Pattern, SolveError};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::lu::partial_pivoting::factor::{lu_in_place, lu_in_place_scratch};
+use faer::linalg::matmul::matmul;
+use faer::linalg::triangular_solve::{
+    solve_lower_triangular_in_place, solve_unit_lower_triangular_in_place,
+};
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholeskyRaw, SymmetricOrdering,
+};
+use faer::sparse::linalg::{SupernodalThreshold, SymbolicSupernodalParams};
+use faer::{Accum, MatMut, MatRef, Par, Side};
+
+/// Fronts whose Schur update has fewer multiply-adds than this use plain loops; larger ones faer's matmul.
+const DENSE_KERNEL_MIN_FLOPS: usize = 4096;
+
+/// Why a numeric factorisation was refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FrontalError {
+    /// Every pivot candidate of elimination step `column` (fill-reducing order) inside its supernode is
+    /// zero (or one is not finite): a singular matrix, or one that needs a pivot from a later supernode.
+    ZeroPivot { column: usize },
+}
+
+/// Symbolic analysis (done once per pattern), factor values and workspace of the multifrontal LU.
+pub struct FrontalLu {
+    n: usize,
+    /// `perm_fwd[new] = old` (fill-reducing order).
+    perm_fwd: Vec<u32>,
+    /// Supernodes in a postorder of the supernodal elimination tree (children before parents, every
+    /// subtree contiguous), the order of elimination and of the forward solve.
+    order: Vec<u32>,
+    /// First column and past-the-end column of every supernode (fill-reducing order).
+    begin: Vec<u32>,
+    end: Vec<u32>,
+    /// Rows below the diagonal block of supernode `s`: `pattern[pattern_ptr[s]..pattern_ptr[s + 1]]`.
+    pattern_ptr: Vec<u32>,
+    pattern: Vec<u32>,
+    /// Position of every `pattern` entry in the frontal matrix of the supernode's parent.
+    parent_slot: Vec<u32>,
+    /// Children of supernode `s` in postorder, `children[children_ptr[s]..children_ptr[s + 1]]`: their
+    /// contribution blocks lie on top of the stack in this order when `s` is eliminated.
+    children_ptr: Vec<u32>,
+    children: Vec<u32>,
+    /// `(value index in the pattern, column-major offset in the front)` of every original entry.
+    assembly_ptr: Vec<u32>,
+    assembly: Vec<(u32, u32)>,
+    /// Offset of supernode `s`'s factor in `values`: the `m × k` panel `[L11\U11; L21]`, then `U12` (`k × p`).
+    factor_ptr: Vec<usize>,
+    values: Vec<f64>,
+    /// Row permutation inside every supernode: row `i` of the factored block `b..e` is row
+    /// `row_perm[b + i]` (block-local) of the assembled one.
+    row_perm: Vec<u32>,
+    front: Vec<f64>,
+    dense: DenseScratch,
+    stack: Vec<f64>,
+    factorised: bool,
+}
+
+impl FrontalLu {
+    /// Symbolic analysis of a pattern that is symmetric, `transpose[k]` being the position of entry
+    /// `(c, r)` for the entry `(r, c)` at position `k`.
+    pub fn new(pattern: &Pattern, transpose: &[u32]) -> Result<Self, SolveError> {
+        Self::with_supernodes(pattern, transpose, SymbolicSupernodalParams::default())
+    }
+
+    /// [`Self::new`] with faer's supernode relaxation parameters (`relax: None` keeps the fundamental
+    /// supernodes, which the tests use to control where a pivot lies).
+    fn with_supernodes(
+        pattern: &Pattern,
+        transpose: &[u32],
+        supernodal_params: SymbolicSupernodalParams<'_>,
+    ) -> Result<Self, SolveError> {
+        let n = pattern.n;
+        if transpose.len() != pattern.nnz() {
+            return Err(SolveError::Pattern(
+                "the multifrontal LU needs a symmetric pattern".into(),
+            ));
+        }
+        let params = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+            supernodal_params,
+            ..Default::default()
+        };
+        let symbolic = factorize_symbolic_cholesky(
+            pattern.symbolic(),
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            params,
+        )
+        .map_err(|e| SolveError::Symbolic(format!("{e:?}")))?;
+        let (perm_fwd, perm_inv) = match symbolic.perm() {
+            Some(p) => {
+                let (f, i) = p.arrays();
+                (f.to_vec(), i.to_vec())
+            }
+            None => ((0..n as u32).collect(), (0..n as u32).collect()),
+        };
+        let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else {
+            return Err(SolveError::Symbolic(
+                "faer returned a simplicial structure where a supernodal one was asked for".into(),
+            ));
+        };
+        let ns = sn.n_supernodes();
+        let begin: Vec<u32> = sn.supernode_begin().to_vec();
+        let end: Vec<u32> = sn.supernode_end().to_vec();
+        let mut pattern_ptr = Vec::with_capacity(ns + 1);
+        let mut below = Vec::new();
+        pattern_ptr.push(0u32);
+        for s in 0..ns {
+            below.extend_from_slice(sn.supernode(s).pattern());
+            pattern_ptr.push(below.len() as u32);
+        }
+
+        let mut super_of = vec![0u32; n];
+        for s in 0..ns {
+            super_of[begin[s] as usize..end[s] as usize].fill(s as u32);
+        }
+        let rows = |s: usize| &below[pattern_ptr[s] as usize..pattern_ptr[s + 1] as usize];
+        let parent: Vec<Option<usize>> = (0..ns)
+            .map(|s| rows(s).iter().min().map(|&r| super_of[r as usize] as usize))
+            .collect();
+        let order = postorder(&parent);
+
+        // Front positions, assembly maps and the parents' slots, one supernode at a time.
+        let mut slot = vec![u32::MAX; n];
+        let mut parent_slot = vec![0u32; below.len()];
+        let mut assembly_ptr = Vec::with_capacity(ns + 1);
+        let mut assembly = Vec::with_capacity(2 * pattern.nnz());
+        assembly_ptr.push(0u32);
+        let mut children: Vec<Vec<usize>> = vec![Vec::new(); ns];
+        for &s in &order {
+            if let Some(p) = parent[s as usize] {
+                children[p].push(s as usize);
+            }
+        }
+        let mut factor_ptr = vec![0usize; ns + 1];
+        let mut k_max = 0usize;
+        let (mut front_len, mut stack_len, mut stack_peak) = (0usize, 0usize, 0usize);
+        let mut assembly_by_super: Vec<Vec<(u32, u32)>> = vec![Vec::new(); ns];
+        let mut total = 0usize;
+        for &s in &order {
+            let s = s as usize;
+            let (b, e) = (begin[s] as usize, end[s] as usize);
+            let k = e - b;
+            let m = k + rows(s).len();
+            for (j, col) in (b..e).enumerate() {
+                slot[col] = j as u32;
+            }
+            for (a, &r) in rows(s).iter().enumerate() {
+                slot[r as usize] = (k + a) as u32;
+            }
+            for &c in &children[s] {
+                let range = pattern_ptr[c] as usize..pattern_ptr[c + 1] as usize;
+                for q in range {
+                    let r = below[q] as usize;
+                    if slot[r] == u32::MAX {
+                        return Err(SolveError::Symbolic(
+                            "a child's rows are not in its parent's front".into(),
+                        ));
+                    }
+                    parent_slot[q] = slot[r];
+                }
+                stack_len -= rows(c).len().pow(2);
+            }
+            let map = &mut assembly_by_super[s];
+            for (j, new_col) in (b..e).enumerate() {
+                let old_col = perm_fwd[new_col] as usize;
+                for q in pattern.col_ptr[old_col] as usize..pattern.col_ptr[old_col + 1] as usize {
+                    let new_row = perm_inv[pattern.row_idx[q] as usize] as usize;
+                    if new_row < b {
+                        continue;
+                    }
+                    let i = slot[new_row] as usize;
+                    if i == u32::MAX as usize {
+                        return Err(SolveError::Symbolic(
+                            "an entry lies outside the Cholesky structure".into(),
+                        ));
+                    }
+                    map.push((q as u32, (i + j * m) as u32));
+                    if new_row >= e {
+                        map.push((transpose[q], (j + i * m) as u32));
+                    }
+                }
+            }
+            if m * m > u32::MAX as usize {
+                return Err(SolveError::Symbolic("a front exceeds the u32 range".into()));
+            }
+            for col in b..e {
+                slot[col] = u32::MAX;
+            }
+            for &r in rows(s) {
+                slot[r as usize] = u32::MAX;
+            }
+            factor_ptr[s] = total;
+            total += m * k + k * (m - k);
+            k_max = k_max.max(k);
+            front_len = front_len.max(m * m);
+            stack_len += (m - k).pow(2);
+            stack_peak = stack_peak.max(stack_len);
+        }
+        factor_ptr[ns] = total;
+        for s in 0..ns {
+            assembly.extend_from_slice(&assembly_by_super[s]);
+            assembly_ptr.push(assembly.len() as u32);
+        }
+        let mut children_ptr = Vec::with_capacity(ns + 1);
+        let mut children_flat = Vec::with_capacity(ns);
+        children_ptr.push(0u32);
+        for kids in &children {
+            children_flat.extend(kids.iter().map(|&c| c as u32));
+            children_ptr.push(children_flat.len() as u32);
+        }
+        let mut values = Vec::new();
+        values
+            .try_reserve_exact(total)
+            .map_err(|_| SolveError::Symbolic("out of memory for the LU factors".into()))?;
+        values.resize(total, 0.0);
+        Ok(FrontalLu {
+            n,
+            perm_fwd,
+            order,
+            begin,
+            end,
+            pattern_ptr,
+            pattern: below,
+            parent_slot,
+            children_ptr,
+            children: children_flat,
+            assembly_ptr,
+            assembly,
+            factor_ptr,
+            values,
+            row_perm: vec![0; n],
+            front: vec![0.0; front_len],
+            dense: DenseScratch::new(k_max)?,
+            stack: vec![0.0; stack_peak],
+            factorised: false,
+        })
+    }
+
+    /// Stored entries of `L` and `U` together (the diagonal once).
+    pub fn factor_entries(&self) -> usize {
+        self.values.len()
+    }
+
+    fn rows(&self, s: usize) -> &[u32] {
+        &self.pattern[self.pattern_ptr[s] as usize..self.pattern_ptr[s + 1] as usize]
+    }
+
+    /// Numeric factorisation of the values `vals` (in the order of the pattern's entries).
+    pub fn factorize(&mut self, vals: &[f64]) -> Result<(), FrontalError> {
+        self.factorised = false;
+        let FrontalLu {
+            order,
+            begin,
+            end,
+            pattern_ptr,
+            parent_slot,
+            children_ptr,
+            children,
+            assembly_ptr,
+            assembly,
+            factor_ptr,
+            values,
+            row_perm,
+            front,
+            dense,
+            stack,
+            ..
+        } = self;
+        let n_rows = |s: usize| (pattern_ptr[s + 1] - pattern_ptr[s]) as usize;
+        let mut top = 0usize;
+        for &s in order.iter() {
+            let s = s as usize;
+            let (b, e) = (begin[s] as usize, end[s] as usize);
+            let k = e - b;
+            let p = n_rows(s);
+            let m = k + p;
+            let front = &mut front[..m * m];
+            front.fill(0.0);
+            for &(v, off) in &assembly[assembly_ptr[s] as usize..assembly_ptr[s + 1] as usize] {
+                front[off as usize] += vals[v as usize];
+            }
+            // Extend-add the children's contribution blocks: the top of the stack, in postorder.
+            let kids = &children[children_ptr[s] as usize..children_ptr[s + 1] as usize];
+            top -= kids
+                .iter()
+                .map(|&c| n_rows(c as usize).pow(2))
+                .sum::<usize>();
+            let mut at = top;
+            for &c in kids {
+                let c = c as usize;
+                let pc = n_rows(c);
+                let slots = &parent_slot[pattern_ptr[c] as usize..pattern_ptr[c + 1] as usize];
+                let block = &stack[at..at + pc * pc];
+                for (bcol, &sc) in slots.iter().enumerate() {
+                    let dst = &mut front[sc as usize * m..(sc as usize + 1) * m];
+                    for (&sr, &v) in slots.iter().zip(&block[bcol * pc..(bcol + 1) * pc]) {
+                        dst[sr as usize] += v;
+                    }
+                }
+                at += pc * pc;
+            }
+
+            eliminate(front, m, k, &mut row_perm[b..e], dense)
+                .map_err(|j| FrontalError::ZeroPivot { column: b + j })?;
+
+            let off = factor_ptr[s];
+            values[off..off + m * k].copy_from_slice(&front[..m * k]);
+            let u12 = &mut values[off + m * k..off + m * k + k * p];
+            for a in 0..p {
+                u12[a * k..(a + 1) * k].copy_from_slice(&front[(k + a) * m..(k + a) * m + k]);
+            }
+            let dst = &mut stack[top..top + p * p];
+            for a in 0..p {
+                dst[a * p..(a + 1) * p].copy_from_slice(&front[(k + a) * m + k..(k + a + 1) * m]);
+            }
+            top += p * p;
+        }
+        self.factorised = true;
+        Ok(())
+    }
+
+    /// Solves `A X = B` in place for `ncols` column-major right-hand sides (after a successful
+    /// [`Self::factorize`]). Columns are solved two at a time: the factor is read once per pair.
+    pub fn solve_in_place(&self, rhs: &mut [f64], ncols: usize) {
+        debug_assert!(self.factorised);
+        let n = self.n;
+        let mut col = 0;
+        while col + 2 <= ncols {
+            self.solve_columns::<2>(&mut rhs[col * n..(col + 2) * n]);
+            col += 2;
+        }
+        if col < ncols {
+            self.solve_columns::<1>(&mut rhs[col * n..(col + 1) * n]);
+        }
+    }
+
+    /// Solves for `NC` column-major right-hand sides, interleaved while in the fill-reducing order.
+    fn solve_columns<const NC: usize>(&self, rhs: &mut [f64]) {
+        let n = self.n;
+        let mut x = vec![[0.0; NC]; n];
+        let mut scratch = vec![[0.0; NC]; self.dense.row.len()];
+        for (new, &old) in self.perm_fwd.iter().enumerate() {
+            for c in 0..NC {
+                x[new][c] = rhs[c * n + old as usize];
+            }
+        }
+        self.forward(&mut x, &mut scratch);
+        self.backward(&mut x);
+        for (new, &old) in self.perm_fwd.iter().enumerate() {
+            for c in 0..NC {
+                rhs[c * n + old as usize] = x[new][c];
+            }
+        }
+    }
+
+    /// `x ← L⁻¹ P x` (fill-reducing order); `scratch` holds a block.
+    fn forward<const NC: usize>(&self, x: &mut [[f64; NC]], scratch: &mut [[f64; NC]]) {
+        for &s in &self.order {
+            let s = s as usize;
+            let (b, e) = (self.begin[s] as usize, self.end[s] as usize);
+            let k = e - b;
+            let rows = self.rows(s);
+            let m = k + rows.len();
+            let panel = &self.values[self.factor_ptr[s]..self.factor_ptr[s] + m * k];
+            let block = &mut scratch[..k];
+            for (dst, &src) in block.iter_mut().zip(&self.row_perm[b..e]) {
+                *dst = x[b + src as usize];
+            }
+            x[b..e].copy_from_slice(block);
+            for j in 0..k {
+                let xj = x[b + j];
+                if xj.iter().all(|&v| v == 0.0) {
+                    continue;
+                }
+                let col = &panel[j * m..(j + 1) * m];
+                for i in j + 1..k {
+                    for c in 0..NC {
+                        x[b + i][c] -= col[i] * xj[c];
+                    }
+                }
+                for (&l, &r) in col[k..].iter().zip(rows) {
+                    let xr = &mut x[r as usize];
+                    for c in 0..NC {
+                        xr[c] -= l * xj[c];
+                    }
+                }
+            }
+        }
+    }
+
+    /// `x ← U⁻¹ x` (fill-reducing order).
+    fn backward<const NC: usize>(&self, x: &mut [[f64; NC]]) {
+        for &s in self.order.iter().rev() {
+            let s = s as usize;
+            let (b, e) = (self.begin[s] as usize, self.end[s] as usize);
+            let k = e - b;
+            let rows = self.rows(s);
+            let m = k + rows.len();
+            let off = self.factor_ptr[s];
+            let panel = &self.values[off..off + m * k];
+            let u12 = &self.values[off + m * k..off + m * k + k * rows.len()];
+            for (a, &r) in rows.iter().enumerate() {
+                let xr = x[r as usize];
+                if xr.iter().all(|&v| v == 0.0) {
+                    continue;
+                }
+                for (i, &u) in u12[a * k..(a + 1) * k].iter().enumerate() {
+                    for c in 0..NC {
+                        x[b + i][c] -= u * xr[c];
+                    }
+                }
+            }
+            for j in (0..k).rev() {
+                let d = panel[j * m + j];
+                let mut xj = x[b + j];
+                for v in &mut xj {
+                    *v /= d;
+                }
+                x[b + j] = xj;
+                for i in 0..j {
+                    for c in 0..NC {
+                        x[b + i][c] -= panel[j * m + i] * xj[c];
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Supernodes with more columns than this are eliminated by faer's dense (blocked) LU of the diagonal
+/// block and triangular solves; smaller ones by the unblocked loop (less overhead per call).
+const BLOCKED_MIN_COLUMNS: usize = 24;
+
+/// Workspace of [`eliminate`] for blocks of up to `k_max` columns.
+struct DenseScratch {
+    perm: Vec<usize>,
+    perm_inv: Vec<usize>,
+    row: Vec<f64>,
+    stack: MemBuffer,
+}
+
+impl DenseScratch {
+    fn new(k_max: usize) -> Result<Self, SolveError> {
+        let req = lu_in_place_scratch::<usize, f64>(k_max, k_max, Par::Seq, Default::default());
+        let stack = MemBuffer::try_new(req)
+            .map_err(|_| SolveError::Symbolic("out of memory for the dense LU workspace".into()))?;
+        Ok(DenseScratch {
+            perm: vec![0; k_max],
+            perm_inv: vec![0; k_max],
+            row: vec![0.0; k_max],
+            stack,
+        })
+    }
+}
+
+/// Eliminates the first `k` unknowns of the `m × m` column-major front in place: the panel becomes
+/// `[L11\U11; L21]` (unit `L11`), rows `0..k` of the last `m − k` columns become `U12`, and the trailing block
+/// the Schur complement `F22 − L21 U12`. Rows are permuted only among the first `k`, by partial pivoting
+/// inside the block: row `i` of the factored block is row `perm[i]` of the assembled one. Errors with the
+/// elimination step whose best pivot inside the block is zero or not finite.
+fn eliminate(
+    f: &mut [f64],
+    m: usize,
+    k: usize,
+    perm: &mut [u32],
+    scratch: &mut DenseScratch,
+) -> Result<(), usize> {
+    if k > BLOCKED_MIN_COLUMNS {
+        eliminate_blocked(f, m, k, perm, scratch)
+    } else {
+        eliminate_unblocked(f, m, k, perm)
+    }
+}
+
+fn eliminate_unblocked(f: &mut [f64], m: usize, k: usize, perm: &mut [u32]) -> Result<(), usize> {
+    for (i, p) in perm.iter_mut().enumerate() {
+        *p = i as u32;
+    }
+    for j in 0..k {
+        let col = &f[j * m..(j + 1) * m];
+        let (mut piv, mut best) = (j, 0.0f64);
+        for (i, v) in col.iter().enumerate().take(k).skip(j) {
+            if v.abs() > best {
+                best = v.abs();
+                piv = i;
+            }
+        }
+        if !(best > 0.0 && best.is_finite()) {
+            return Err(j);
+        }
+        if piv != j {
+            perm.swap(j, piv);
+            for c in 0..m {
+                f.swap(c * m + j, c * m + piv);
+            }
+        }
+        let inv = 1.0 / f[j * m + j];
+        for v in &mut f[j * m + j + 1..(j + 1) * m] {
+            *v *= inv;
+        }
+        // Rank-1 update of the rest of the panel (columns j+1..k).
+        let (left, right) = f.split_at_mut((j + 1) * m);
+        let lcol = &left[j * m..];
+        for c in 0..k - j - 1 {
+            let dst = &mut right[c * m..(c + 1) * m];
+            let u = dst[j];
+            if u != 0.0 {
+                for i in j + 1..m {
+                    dst[i] -= lcol[i] * u;
+                }
+            }
+        }
+    }
+    let p = m - k;
+    // U12 = L11⁻¹ F12 (rows already swapped) and F22 ← F22 − L21 U12, one column of F12 at a time.
+    let (panel, rest) = f.split_at_mut(k * m);
+    if k * p * p < DENSE_KERNEL_MIN_FLOPS {
+        for c in 0..p {
+            let dst = &mut rest[c * m..(c + 1) * m];
+            for j in 0..k {
+                let u = dst[j];
+                if u != 0.0 {
+                    let lcol = &panel[j * m..(j + 1) * m];
+                    for i in j + 1..m {
+                        dst[i] -= lcol[i] * u;
+                    }
+                }
+            }
+        }
+        return Ok(());
+    }
+    schur_update(panel, rest, m, k);
+    Ok(())
+}
+
+fn eliminate_blocked(
+    f: &mut [f64],
+    m: usize,
+    k: usize,
+    perm: &mut [u32],
+    scratch: &mut DenseScratch,
+) -> Result<(), usize> {
+    let p = m - k;
+    let (panel, rest) = f.split_at_mut(k * m);
+    {
+        let a = MatMut::from_column_major_slice_with_stride_mut(&mut *panel, m, k, m);
+        let (f11, _) = a.split_at_row_mut(k);
+        let stack = MemStack::new(&mut scratch.stack);
+        let (perm_k, perm_inv_k) = (&mut scratch.perm[..k], &mut scratch.perm_inv[..k]);
+        lu_in_place(f11, perm_k, perm_inv_k, Par::Seq, stack, Default::default());
+    }
+    for j in 0..k {
+        let d = panel[j * m + j];
+        if !(d != 0.0 && d.is_finite()) {
+            return Err(j);
+        }
+    }
+    {
+        // L21 = F21 U11⁻¹, i.e. U11ᵀ L21ᵀ = F21ᵀ.
+        let a = MatMut::from_column_major_slice_with_stride_mut(&mut *panel, m, k, m);
+        let (f11, f21) = a.split_at_row_mut(k);
+        solve_lower_triangular_in_place(f11.as_ref().transpose(), f21.transpose_mut(), Par::Seq);
+    }
+    for (i, &src) in scratch.perm[..k].iter().enumerate() {
+        perm[i] = src as u32;
+    }
+    // The same row permutation for F12, one column at a time.
+    for c in 0..p {
+        let col = &mut rest[c * m..c * m + k];
+        scratch.row[..k].copy_from_slice(col);
+        for (i, &src) in scratch.perm[..k].iter().enumerate() {
+            col[i] = scratch.row[src];
+        }
+    }
+    if p > 0 {
+        schur_update(panel, rest, m, k);
+    }
+    Ok(())
+}
+
+/// `U12 ← L11⁻¹ F12`, then `F22 ← F22 − L21 U12` with faer's dense kernels; `panel` is the front's first `k`
+/// columns, `rest` the other `m − k`.
+fn schur_update(panel: &[f64], rest: &mut [f64], m: usize, k: usize) {
+    let p = m - k;
+    let l = MatRef::from_column_major_slice_with_stride(panel, m, k, m);
+    let r = MatMut::from_column_major_slice_with_stride_mut(rest, m, p, m);
+    let (mut u12, mut f22) = r.split_at_row_mut(k);
+    // One thread: two measured slower on the 2-core machine even for the largest fronts (docs/benchmark.md).
+    let par = Par::Seq;
+    solve_unit_lower_triangular_in_place(l.get(..k, ..), u12.as_mut(), par);
+    matmul(
+        f22.as_mut(),
+        Accum::Add,
+        l.get(k.., ..),
+        u12.as_ref(),
+        -1.0,
+        par,
+    );
+}
+
+/// A postorder of the forest given by `parent` (children before their parent, every subtree contiguous).
+fn postorder(parent: &[Option<usize>]) -> Vec<u32> {
+    let n = parent.len();
+    let mut first_child = vec![usize::MAX; n];
+    let mut next_sibling = vec![usize::MAX; n];
+    for s in (0..n).rev() {
+        if let Some(p) = parent[s] {
+            next_sibling[s] = first_child[p];
+            first_child[p] = s;
+        }
+    }
+    let mut order = Vec::with_capacity(n);
+    let mut stack = Vec::new();
+    for root in (0..n).filter(|&s| parent[s].is_none()) {
+        stack.push((root, false));
+        while let Some((s, expanded)) = stack.pop() {
+            if expanded {
+                order.push(s as u32);
+                continue;
+            }
+            stack.push((s, true));
+            let mut kids = Vec::new();
+            let mut c = first_child[s];
+            while c != usize::MAX {
+                kids.push(c);
+                c = next_sibling[c];
+            }
+            for &c in kids.iter().rev() {
+                stack.push((c, false));
+            }
+        }
+    }
+    order
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::linsolve::{LuSolver, Method};
+
+    /// A grid of `m × m` nodes with two unknowns each, every node coupled (full 2 × 2 blocks) to itself and
+    /// its four neighbours, like a mesh's stiffness: symmetric pattern, unsymmetric values. `diag0` scales
+    /// the first unknown's own diagonal entry of every node (0 asks for pivoting inside the node's block).
+    fn grid(m: usize, diag0: f64) -> (Pattern, Vec<f64>, Vec<u32>) {
+        let node = |i: usize, j: usize| j * m + i;
+        let mut e = Vec::new();
+        for j in 0..m {
+            for i in 0..m {
+                let mut nbrs = vec![node(i, j)];
+                if i + 1 < m {
+                    nbrs.push(node(i + 1, j));
+                }
+                if j + 1 < m {
+                    nbrs.push(node(i, j + 1));
+                }
+                for &b in &nbrs {
+                    for (da, db) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+                        let (r, c) = ((2 * node(i, j) + da) as u32, (2 * b + db) as u32);
+                        e.push((r, c));
+                        e.push((c, r));
+                    }
+                }
+            }
+        }
+        let n = 2 * m * m;
+        let p = Pattern::from_entries(n, e).unwrap();
+        let mut v = vec![0.0; p.nnz()];
+        for c in 0..n {
+            for k in p.col_ptr[c] as usize..p.col_ptr[c + 1] as usize {
+                let r = p.row_idx[k] as usize;
+                // Deterministic, unsymmetric: depends on (r, c), not on {r, c}.
+                v[k] = -0.3 - 0.6 * (((r * 13 + c * 7) % 11) as f64 / 11.0);
+            }
+        }
+        for c in 0..n {
+            let (lo, hi) = (p.col_ptr[c] as usize, p.col_ptr[c + 1] as usize);
+            let sum: f64 = v[lo..hi].iter().map(|x| x.abs()).sum();
+            let d = p.position(c as u32, c as u32).unwrap() as usize;
+            v[d] = if c % 2 == 0 {
+                diag0 * (sum + 0.5)
+            } else {
+                sum + 0.5
+            };
+        }
+        let t = (0..n)
+            .flat_map(|c| {
+                let p = &p;
+                (p.col_ptr[c]..p.col_ptr[c + 1])
+                    .map(move |k| p.position(c as u32, p.row_idx[k as usize]).unwrap())
+            })
+            .collect();
+        (p, v, t)
+    }
+
+    fn relative_residual(p: &Pattern, v: &[f64], x: &[f64], b: &[f64]) -> f64 {
+        let mut ax = vec![0.0; p.n];
+        p.mul_vec(v, x, &mut ax);
+        let r = ax
+            .iter()
+            .zip(b)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        r / b.iter().map(|b| b.abs()).fold(0.0, f64::max)
+    }
+
+    fn rhs(n: usize, ncols: usize) -> Vec<f64> {
+        (0..n * ncols)
+            .map(|i| ((i * 7) % 13) as f64 - 6.0)
+            .collect()
+    }
+
+    #[test]
+    fn solves_an_unsymmetric_matrix_and_agrees_with_faer_lu() {
+        let (p, v, t) = grid(14, 1.0);
+        let mut f = FrontalLu::new(&p, &t).unwrap();
+        f.factorize(&v).unwrap();
+        let b = rhs(p.n, 3);
+        let mut x = b.clone();
+        f.solve_in_place(&mut x, 3);
+        let mut reference = b.clone();
+        let mut lu = LuSolver::with_method(p.clone(), Method::Lu).unwrap();
+        lu.factorize(&v).unwrap();
+        lu.solve_in_place(&mut reference, 3).unwrap();
+        let scale = reference.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        for c in 0..3 {
+            let cols = c * p.n..(c + 1) * p.n;
+            let r = relative_residual(&p, &v, &x[cols.clone()], &b[cols]);
+            assert!(r < 1e-13, "column {c}: relative residual {r:e}");
+        }
+        let diff = x
+            .iter()
+            .zip(&reference)
+            .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+        assert!(
+            diff < 1e-12 * scale,
+            "frontal and faer LU differ by {diff:e}"
+        );
+        // Refactorising new values on the same analysis gives that matrix's solution.
+        let w: Vec<f64> = v.iter().map(|a| 3.0 * a).collect();
+        f.factorize(&w).unwrap();
+        let mut y = b[..p.n].to_vec();
+        f.solve_in_place(&mut y, 1);
+        assert!(relative_residual(&p, &w, &y, &b[..p.n]) < 1e-13);
+        // L and U of the Cholesky structure: at most twice its entries, and well below a dense factor.
+        assert!(
+            f.factor_entries() < p.n * p.n / 4,
+            "{} entries",
+            f.factor_entries()
+        );
+    }
+
+    #[test]
+    fn pivots_inside_a_node_block_with_a_zero_diagonal() {
+        // Every node's first unknown has a zero diagonal entry: without row swaps the first elimination step
+        // of each node would divide by zero; the node's two unknowns share a supernode, so the swap is
+        // inside the block.
+        let (p, v, t) = grid(10, 0.0);
+        let mut f = FrontalLu::new(&p, &t).unwrap();
+        f.factorize(&v).unwrap();
+        let swapped = (0..f.begin.len()).any(|s| {
+            let (b, e) = (f.begin[s] as usize, f.end[s] as usize);
+            (b..e).any(|i| f.row_perm[i] as usize != i - b)
+        });
+        assert!(swapped, "no row was swapped");
+        let b = rhs(p.n, 1);
+        let mut x = b.clone();
+        f.solve_in_place(&mut x, 1);
+        let r = relative_residual(&p, &v, &x, &b);
+        assert!(r < 1e-12, "relative residual {r:e}");
+    }
+
+    #[test]
+    fn eliminates_a_front_and_refuses_a_zero_block() {
+        let mut dense = DenseScratch::new(4).unwrap();
+        let mut perm = [0u32; 1];
+        // Three unknowns, one eliminated: the block's only candidate is 0, the column's 1 lies in a row of a
+        // later supernode.
+        let mut f = vec![0.0, 1.0, 0.5, 1.0, 2.0, 0.0, 1.0, 0.0, 2.0];
+        assert_eq!(eliminate(&mut f, 3, 1, &mut perm, &mut dense), Err(0));
+        // A sound pivot: L21 = column / pivot, Schur complement F22 − L21 U12.
+        let mut f = vec![4.0, 1.0, 2.0, 1.0, 2.0, 0.0, 1.0, 0.0, 2.0];
+        eliminate(&mut f, 3, 1, &mut perm, &mut dense).unwrap();
+        let expected = [4.0, 0.25, 0.5, 1.0, 1.75, -0.5, 1.0, -0.25, 1.5];
+        for (a, b) in f.iter().zip(expected) {
+            assert!((a - b).abs() < 1e-15, "{f:?}");
+        }
+    }
+
+    #[test]
+    fn blocked_and_unblocked_elimination_agree() {
+        // A front of 70 unknowns, 40 eliminated (above BLOCKED_MIN_COLUMNS), with pivoting needed.
+        let (m, k) = (70, 40);
+        let front: Vec<f64> = (0..m * m)
+            .map(|i| {
+                let (r, c) = (i % m, i / m);
+                let v = (((r * 37 + c * 11) % 19) as f64 - 9.0) / 9.0;
+                if r == c && r % 3 != 0 {
+                    v + 6.0
+                } else {
+                    v
+                }
+            })
+            .collect();
+        let mut dense = DenseScratch::new(k).unwrap();
+        let (mut a, mut b) = (front.clone(), front);
+        let (mut pa, mut pb) = (vec![0u32; k], vec![0u32; k]);
+        eliminate_blocked(&mut a, m, k, &mut pa, &mut dense).unwrap();
+        eliminate_unblocked(&mut b, m, k, &mut pb).unwrap();
+        assert_eq!(pa, pb);
+        assert!(pa.iter().enumerate().any(|(i, &p)| p as usize != i));
+        let diff = a
+            .iter()
+            .zip(&b)
+            .fold(0.0f64, |d, (x, y)| d.max((x - y).abs()));
+        assert!(
+            diff < 1e-12,
+            "blocked and unblocked fronts differ by {diff:e}"
+        );
+    }
+
+    /// A scalar `m × m` grid Laplacian (unsymmetric off-diagonal entries) whose four corner unknowns have
+    /// the diagonal entry `corner`; and a multifrontal LU of it on the fundamental (unrelaxed) supernodes,
+    /// where a corner is a supernode of its own, eliminated early, with its good pivots in later rows.
+    fn grid_with_weak_corners(m: usize, corner: f64) -> (Pattern, Vec<f64>, FrontalLu) {
+        let n = m * m;
+        let id = |i: usize, j: usize| (j * m + i) as u32;
+        let corners = [id(0, 0), id(m - 1, 0), id(0, m - 1), id(m - 1, m - 1)];
+        let mut e = Vec::new();
+        for j in 0..m {
+            for i in 0..m {
+                if i + 1 < m {
+                    e.extend([(id(i, j), id(i + 1, j)), (id(i + 1, j), id(i, j))]);
+                }
+                if j + 1 < m {
+                    e.extend([(id(i, j), id(i, j + 1)), (id(i, j + 1), id(i, j))]);
+                }
+            }
+        }
+        let p = Pattern::from_entries(n, e).unwrap();
+        let mut v = vec![0.0; p.nnz()];
+        for c in 0..n {
+            for k in p.col_ptr[c] as usize..p.col_ptr[c + 1] as usize {
+                let r = p.row_idx[k] as usize;
+                v[k] = match (r == c, corners.contains(&(c as u32))) {
+                    (true, true) => corner,
+                    (true, false) => 4.5,
+                    _ => -1.0 - 0.1 * ((r * 3 + c) % 4) as f64,
+                };
+            }
+        }
+        let t: Vec<u32> = (0..n)
+            .flat_map(|c| {
+                let p = &p;
+                (p.col_ptr[c]..p.col_ptr[c + 1])
+                    .map(move |k| p.position(c as u32, p.row_idx[k as usize]).unwrap())
+            })
+            .collect();
+        let unrelaxed = SymbolicSupernodalParams { relax: None };
+        let f = FrontalLu::with_supernodes(&p, &t, unrelaxed).unwrap();
+        (p, v, f)
+    }
+
+    #[test]
+    fn a_refused_matrix_is_factorised_by_faer_lu() {
+        let (p, v, mut f) = grid_with_weak_corners(12, 0.0);
+        assert!(matches!(
+            f.factorize(&v),
+            Err(FrontalError::ZeroPivot { .. })
+        ));
+        let mut s = LuSolver::new(p.clone()).unwrap();
+        s.set_frontal(f);
+        s.factorize(&v).unwrap();
+        assert_eq!(s.factorisation().map(|f| f.name()), Some("lu"));
+        assert_eq!(s.frontal_refusals(), 1);
+        let b = rhs(p.n, 1);
+        let mut x = b.clone();
+        s.solve_in_place(&mut x, 1).unwrap();
+        assert!(relative_residual(&p, &v, &x, &b) < 1e-13);
+    }
+
+    #[test]
+    fn an_inaccurate_solution_is_refined_or_handed_to_faer_lu() {
+        // Tiny corner pivots against off-diagonal entries of 1: the multifrontal LU factorises, with
+        // multipliers of 1e7 and 1e16; refinement recovers the first (measured: 2 steps), not the second
+        // (its backward error stays above the limit), which faer's LU then solves.
+        for (corner, refined_only) in [(1e-7, true), (1e-16, false)] {
+            let (p, v, f) = grid_with_weak_corners(12, corner);
+            let mut s = LuSolver::new(p.clone()).unwrap();
+            s.set_frontal(f);
+            s.factorize(&v).unwrap();
+            assert_eq!(s.factorisation().map(|f| f.name()), Some("frontal_lu"));
+            let b = rhs(p.n, 2);
+            let mut x = b.clone();
+            s.solve_in_place(&mut x, 2).unwrap();
+            let worst = (0..2)
+                .map(|c| {
+                    let cols = c * p.n..(c + 1) * p.n;
+                    relative_residual(&p, &v, &x[cols.clone()], &b[cols])
+                })
+                .fold(0.0, f64::max);
+            eprintln!(
+                "corner {corner:e}: refinements {}, refusals {}, residual {worst:e}",
+                s.refinements(),
+                s.frontal_refusals()
+            );
+            assert!(s.refinements() > 0, "no refinement");
+            assert_eq!(s.frontal_refusals(), usize::from(!refined_only));
+            assert!(worst < 1e-11, "residual {worst:e}");
+        }
+    }
+
+    #[test]
+    fn postorder_lists_children_before_parents_and_subtrees_contiguously() {
+        // 0 → 2, 1 → 2, 2 → 4, 3 → 4, 5 alone.
+        let parent = [Some(2), Some(2), Some(4), Some(4), None, None];
+        let order = postorder(&parent);
+        assert_eq!(order, vec![0, 1, 2, 3, 4, 5]);
+        let parent = [Some(3), None, Some(3), Some(1)];
+        assert_eq!(postorder(&parent), vec![0, 2, 3, 1]);
+    }
+}
