@@ -116,7 +116,7 @@ pub struct BenchRow {
     /// Stored entries of `K_T`.
     pub nonzeros: usize,
     pub repeats: usize,
-    /// `"cholesky"` or `"lu"`: the factorisation used.
+    /// `"cholesky"`, `"frontal_lu"` or `"lu"`: the factorisation used.
     pub factorisation: String,
     /// Stored entries of the Cholesky factor (supernodal storage), when one was analysed.
     pub factor_entries: Option<usize>,

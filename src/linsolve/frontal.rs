@@ -52,8 +52,10 @@ pub struct FrontalLu {
     /// Rows below the diagonal block of supernode `s`: `pattern[pattern_ptr[s]..pattern_ptr[s + 1]]`.
     pattern_ptr: Vec<u32>,
     pattern: Vec<u32>,
-    /// Position of every `pattern` entry in the frontal matrix of the supernode's parent.
+    /// Position of every `pattern` entry in the frontal matrix of the supernode's parent (increasing).
     parent_slot: Vec<u32>,
+    /// How many of a supernode's `pattern` entries fall in its parent's diagonal block (they come first).
+    in_parent_block: Vec<u32>,
     /// Children of supernode `s` in postorder, `children[children_ptr[s]..children_ptr[s + 1]]`: their
     /// contribution blocks lie on top of the stack in this order when `s` is eliminated.
     children_ptr: Vec<u32>,
@@ -61,13 +63,16 @@ pub struct FrontalLu {
     /// `(value index in the pattern, column-major offset in the front)` of every original entry.
     assembly_ptr: Vec<u32>,
     assembly: Vec<(u32, u32)>,
-    /// Offset of supernode `s`'s factor in `values`: the `m × k` panel `[L11\U11; L21]`, then `U12` (`k × p`).
+    /// Offset of supernode `s`'s factor in `values` (laid out in elimination order, not by `s`): the `m × k`
+    /// panel `[L11\U11; L21]`, then `U12` (`k × p`).
     factor_ptr: Vec<usize>,
     values: Vec<f64>,
     /// Row permutation inside every supernode: row `i` of the factored block `b..e` is row
     /// `row_perm[b + i]` (block-local) of the assembled one.
     row_perm: Vec<u32>,
     front: Vec<f64>,
+    /// Largest number of rows below a supernode's block.
+    front_rows: usize,
     dense: DenseScratch,
     stack: Vec<f64>,
     factorised: bool,
@@ -124,7 +129,10 @@ impl FrontalLu {
         let mut below = Vec::new();
         pattern_ptr.push(0u32);
         for s in 0..ns {
+            // Sorted, so that a child's rows map to increasing positions of its parent's front.
+            let from = below.len();
             below.extend_from_slice(sn.supernode(s).pattern());
+            below[from..].sort_unstable();
             pattern_ptr.push(below.len() as u32);
         }
 
@@ -141,6 +149,7 @@ impl FrontalLu {
         // Front positions, assembly maps and the parents' slots, one supernode at a time.
         let mut slot = vec![u32::MAX; n];
         let mut parent_slot = vec![0u32; below.len()];
+        let mut in_parent_block = vec![0u32; ns];
         let mut assembly_ptr = Vec::with_capacity(ns + 1);
         let mut assembly = Vec::with_capacity(2 * pattern.nnz());
         assembly_ptr.push(0u32);
@@ -176,6 +185,9 @@ impl FrontalLu {
                         ));
                     }
                     parent_slot[q] = slot[r];
+                    if (slot[r] as usize) < k {
+                        in_parent_block[c] += 1;
+                    }
                 }
                 stack_len -= rows(c).len().pow(2);
             }
@@ -193,13 +205,14 @@ impl FrontalLu {
                             "an entry lies outside the Cholesky structure".into(),
                         ));
                     }
+                    // Column part (L11, U11, L21) into the panel, row part into U12 (k × p).
                     map.push((q as u32, (i + j * m) as u32));
                     if new_row >= e {
-                        map.push((transpose[q], (j + i * m) as u32));
+                        map.push((transpose[q], (m * k + j + (i - k) * k) as u32));
                     }
                 }
             }
-            if m * m > u32::MAX as usize {
+            if m * k + k * (m - k) > u32::MAX as usize {
                 return Err(SolveError::Symbolic("a front exceeds the u32 range".into()));
             }
             for col in b..e {
@@ -211,7 +224,7 @@ impl FrontalLu {
             factor_ptr[s] = total;
             total += m * k + k * (m - k);
             k_max = k_max.max(k);
-            front_len = front_len.max(m * m);
+            front_len = front_len.max((m - k) * (m - k));
             stack_len += (m - k).pow(2);
             stack_peak = stack_peak.max(stack_len);
         }
@@ -227,6 +240,7 @@ impl FrontalLu {
             children_flat.extend(kids.iter().map(|&c| c as u32));
             children_ptr.push(children_flat.len() as u32);
         }
+        let front_rows = (0..ns).map(|s| rows(s).len()).max().unwrap_or(0);
         let mut values = Vec::new();
         values
             .try_reserve_exact(total)
@@ -241,6 +255,7 @@ impl FrontalLu {
             pattern_ptr,
             pattern: below,
             parent_slot,
+            in_parent_block,
             children_ptr,
             children: children_flat,
             assembly_ptr,
@@ -249,6 +264,7 @@ impl FrontalLu {
             values,
             row_perm: vec![0; n],
             front: vec![0.0; front_len],
+            front_rows,
             dense: DenseScratch::new(k_max)?,
             stack: vec![0.0; stack_peak],
             factorised: false,
@@ -273,6 +289,7 @@ impl FrontalLu {
             end,
             pattern_ptr,
             parent_slot,
+            in_parent_block,
             children_ptr,
             children,
             assembly_ptr,
@@ -293,12 +310,16 @@ impl FrontalLu {
             let k = e - b;
             let p = n_rows(s);
             let m = k + p;
-            let front = &mut front[..m * m];
-            front.fill(0.0);
+            // The front is factorised where its factor is stored: the panel [F11; F21] (m × k) and F12 (k × p)
+            // in `values`; F22 (p × p) in `front`, written by the Schur product.
+            let factor = &mut values[factor_ptr[s]..factor_ptr[s] + m * k + k * p];
+            factor.fill(0.0);
             for &(v, off) in &assembly[assembly_ptr[s] as usize..assembly_ptr[s + 1] as usize] {
-                front[off as usize] += vals[v as usize];
+                factor[off as usize] += vals[v as usize];
             }
-            // Extend-add the children's contribution blocks: the top of the stack, in postorder.
+            let (panel, u12) = factor.split_at_mut(m * k);
+            // The children's contribution blocks: the top of the stack, in postorder. Their columns and rows
+            // in this block go into the panel and F12 now, the rest into F22 after the elimination.
             let kids = &children[children_ptr[s] as usize..children_ptr[s + 1] as usize];
             top -= kids
                 .iter()
@@ -309,29 +330,47 @@ impl FrontalLu {
                 let c = c as usize;
                 let pc = n_rows(c);
                 let slots = &parent_slot[pattern_ptr[c] as usize..pattern_ptr[c + 1] as usize];
+                let nb = in_parent_block[c] as usize;
                 let block = &stack[at..at + pc * pc];
                 for (bcol, &sc) in slots.iter().enumerate() {
-                    let dst = &mut front[sc as usize * m..(sc as usize + 1) * m];
-                    for (&sr, &v) in slots.iter().zip(&block[bcol * pc..(bcol + 1) * pc]) {
-                        dst[sr as usize] += v;
+                    let src = &block[bcol * pc..(bcol + 1) * pc];
+                    let sc = sc as usize;
+                    if sc < k {
+                        let dst = &mut panel[sc * m..(sc + 1) * m];
+                        for (&sr, &v) in slots.iter().zip(src) {
+                            dst[sr as usize] += v;
+                        }
+                    } else {
+                        let dst = &mut u12[(sc - k) * k..(sc - k + 1) * k];
+                        for (&sr, &v) in slots[..nb].iter().zip(&src[..nb]) {
+                            dst[sr as usize] += v;
+                        }
                     }
                 }
                 at += pc * pc;
             }
 
-            eliminate(front, m, k, &mut row_perm[b..e], dense)
+            let f22 = &mut front[..p * p];
+            eliminate(panel, u12, f22, m, k, &mut row_perm[b..e], dense)
                 .map_err(|j| FrontalError::ZeroPivot { column: b + j })?;
 
-            let off = factor_ptr[s];
-            values[off..off + m * k].copy_from_slice(&front[..m * k]);
-            let u12 = &mut values[off + m * k..off + m * k + k * p];
-            for a in 0..p {
-                u12[a * k..(a + 1) * k].copy_from_slice(&front[(k + a) * m..(k + a) * m + k]);
+            let mut at = top;
+            for &c in kids {
+                let c = c as usize;
+                let pc = n_rows(c);
+                let slots = &parent_slot[pattern_ptr[c] as usize..pattern_ptr[c + 1] as usize];
+                let nb = in_parent_block[c] as usize;
+                let block = &stack[at..at + pc * pc];
+                for (bcol, &sc) in slots.iter().enumerate().skip(nb) {
+                    let src = &block[bcol * pc + nb..(bcol + 1) * pc];
+                    let dst = &mut f22[(sc as usize - k) * p..(sc as usize - k + 1) * p];
+                    for (&sr, &v) in slots[nb..].iter().zip(src) {
+                        dst[sr as usize - k] += v;
+                    }
+                }
+                at += pc * pc;
             }
-            let dst = &mut stack[top..top + p * p];
-            for a in 0..p {
-                dst[a * p..(a + 1) * p].copy_from_slice(&front[(k + a) * m + k..(k + a + 1) * m]);
-            }
+            stack[top..top + p * p].copy_from_slice(f22);
             top += p * p;
         }
         self.factorised = true;
@@ -358,13 +397,14 @@ impl FrontalLu {
         let n = self.n;
         let mut x = vec![[0.0; NC]; n];
         let mut scratch = vec![[0.0; NC]; self.dense.row.len()];
+        let mut below = vec![[0.0; NC]; self.front_rows];
         for (new, &old) in self.perm_fwd.iter().enumerate() {
             for c in 0..NC {
                 x[new][c] = rhs[c * n + old as usize];
             }
         }
-        self.forward(&mut x, &mut scratch);
-        self.backward(&mut x);
+        self.forward(&mut x, &mut scratch, &mut below);
+        self.backward(&mut x, &mut below);
         for (new, &old) in self.perm_fwd.iter().enumerate() {
             for c in 0..NC {
                 rhs[c * n + old as usize] = x[new][c];
@@ -372,8 +412,14 @@ impl FrontalLu {
         }
     }
 
-    /// `x ← L⁻¹ P x` (fill-reducing order); `scratch` holds a block.
-    fn forward<const NC: usize>(&self, x: &mut [[f64; NC]], scratch: &mut [[f64; NC]]) {
+    /// `x ← L⁻¹ P x` (fill-reducing order); `scratch` holds a block, `below` the rows below one. The
+    /// update of the rows below a block is a dense product with `L21`, scattered once per row.
+    fn forward<const NC: usize>(
+        &self,
+        x: &mut [[f64; NC]],
+        scratch: &mut [[f64; NC]],
+        below: &mut [[f64; NC]],
+    ) {
         for &s in &self.order {
             let s = s as usize;
             let (b, e) = (self.begin[s] as usize, self.end[s] as usize);
@@ -397,18 +443,28 @@ impl FrontalLu {
                         x[b + i][c] -= col[i] * xj[c];
                     }
                 }
-                for (&l, &r) in col[k..].iter().zip(rows) {
-                    let xr = &mut x[r as usize];
+            }
+            let below = &mut below[..rows.len()];
+            below.fill([0.0; NC]);
+            for j in 0..k {
+                let xj = x[b + j];
+                for (t, &l) in below.iter_mut().zip(&panel[j * m + k..(j + 1) * m]) {
                     for c in 0..NC {
-                        xr[c] -= l * xj[c];
+                        t[c] += l * xj[c];
                     }
+                }
+            }
+            for (t, &r) in below.iter().zip(rows) {
+                let xr = &mut x[r as usize];
+                for c in 0..NC {
+                    xr[c] -= t[c];
                 }
             }
         }
     }
 
-    /// `x ← U⁻¹ x` (fill-reducing order).
-    fn backward<const NC: usize>(&self, x: &mut [[f64; NC]]) {
+    /// `x ← U⁻¹ x` (fill-reducing order); `below` holds the rows below a block, gathered once.
+    fn backward<const NC: usize>(&self, x: &mut [[f64; NC]], below: &mut [[f64; NC]]) {
         for &s in self.order.iter().rev() {
             let s = s as usize;
             let (b, e) = (self.begin[s] as usize, self.end[s] as usize);
@@ -418,14 +474,15 @@ impl FrontalLu {
             let off = self.factor_ptr[s];
             let panel = &self.values[off..off + m * k];
             let u12 = &self.values[off + m * k..off + m * k + k * rows.len()];
-            for (a, &r) in rows.iter().enumerate() {
-                let xr = x[r as usize];
-                if xr.iter().all(|&v| v == 0.0) {
-                    continue;
-                }
-                for (i, &u) in u12[a * k..(a + 1) * k].iter().enumerate() {
+            let below = &mut below[..rows.len()];
+            for (t, &r) in below.iter_mut().zip(rows) {
+                *t = x[r as usize];
+            }
+            let block = &mut x[b..e];
+            for (a, xr) in below.iter().enumerate() {
+                for (xi, &u) in block.iter_mut().zip(&u12[a * k..(a + 1) * k]) {
                     for c in 0..NC {
-                        x[b + i][c] -= u * xr[c];
+                        xi[c] -= u * xr[c];
                     }
                 }
             }
@@ -472,31 +529,91 @@ impl DenseScratch {
     }
 }
 
-/// Eliminates the first `k` unknowns of the `m × m` column-major front in place: the panel becomes
-/// `[L11\U11; L21]` (unit `L11`), rows `0..k` of the last `m − k` columns become `U12`, and the trailing block
-/// the Schur complement `F22 − L21 U12`. Rows are permuted only among the first `k`, by partial pivoting
-/// inside the block: row `i` of the factored block is row `perm[i]` of the assembled one. Errors with the
-/// elimination step whose best pivot inside the block is zero or not finite.
+/// Eliminates the `k` unknowns of a supernode from its front `[F11 F12; F21 F22]` (`m = k + p` unknowns):
+/// the panel `[F11; F21]` (`m × k`, column-major) becomes `[L11\U11; L21]` (unit `L11`), `F12` (`k × p`)
+/// becomes `U12`, and `f22` (`p × p`) is overwritten by `−L21 U12` (the caller adds `F22`). Rows are permuted
+/// only among the first `k`, by partial pivoting inside the block: row `i` of the factored block is row
+/// `perm[i]` of the assembled one. Errors with the elimination step whose best pivot inside the block is
+/// zero or not finite.
 fn eliminate(
-    f: &mut [f64],
+    panel: &mut [f64],
+    u12: &mut [f64],
+    f22: &mut [f64],
     m: usize,
     k: usize,
     perm: &mut [u32],
     scratch: &mut DenseScratch,
 ) -> Result<(), usize> {
+    let p = m - k;
     if k > BLOCKED_MIN_COLUMNS {
-        eliminate_blocked(f, m, k, perm, scratch)
+        factor_panel_blocked(panel, m, k, scratch)?;
+        for (i, &src) in scratch.perm[..k].iter().enumerate() {
+            perm[i] = src as u32;
+        }
+        // The same row permutation for F12, one column at a time.
+        for c in 0..p {
+            let col = &mut u12[c * k..(c + 1) * k];
+            scratch.row[..k].copy_from_slice(col);
+            for (dst, &src) in col.iter_mut().zip(&scratch.perm[..k]) {
+                *dst = scratch.row[src];
+            }
+        }
     } else {
-        eliminate_unblocked(f, m, k, perm)
+        factor_panel_unblocked(panel, u12, m, k, perm)?;
     }
+    if p == 0 {
+        return Ok(());
+    }
+    if k * p * p < DENSE_KERNEL_MIN_FLOPS {
+        // U12 = L11⁻¹ F12 and f22 = −L21 U12, one column at a time.
+        f22.fill(0.0);
+        for c in 0..p {
+            let col = &mut u12[c * k..(c + 1) * k];
+            let out = &mut f22[c * p..(c + 1) * p];
+            for j in 0..k {
+                let u = col[j];
+                if u != 0.0 {
+                    let lcol = &panel[j * m..(j + 1) * m];
+                    for i in j + 1..k {
+                        col[i] -= lcol[i] * u;
+                    }
+                    for (o, &l) in out.iter_mut().zip(&lcol[k..]) {
+                        *o -= l * u;
+                    }
+                }
+            }
+        }
+        return Ok(());
+    }
+    let l = MatRef::from_column_major_slice_with_stride(panel, m, k, m);
+    let mut u = MatMut::from_column_major_slice_mut(u12, k, p);
+    // One thread: two measured slower on the 2-core machine even for the largest fronts (docs/benchmark.md).
+    solve_unit_lower_triangular_in_place(l.get(..k, ..), u.as_mut(), Par::Seq);
+    matmul(
+        MatMut::from_column_major_slice_mut(f22, p, p),
+        Accum::Replace,
+        l.get(k.., ..),
+        u.as_ref(),
+        -1.0,
+        Par::Seq,
+    );
+    Ok(())
 }
 
-fn eliminate_unblocked(f: &mut [f64], m: usize, k: usize, perm: &mut [u32]) -> Result<(), usize> {
+/// Partial pivoting LU of the panel, row swaps applied to `u12` as well (small blocks).
+fn factor_panel_unblocked(
+    panel: &mut [f64],
+    u12: &mut [f64],
+    m: usize,
+    k: usize,
+    perm: &mut [u32],
+) -> Result<(), usize> {
     for (i, p) in perm.iter_mut().enumerate() {
         *p = i as u32;
     }
+    let p = m - k;
     for j in 0..k {
-        let col = &f[j * m..(j + 1) * m];
+        let col = &panel[j * m..(j + 1) * m];
         let (mut piv, mut best) = (j, 0.0f64);
         for (i, v) in col.iter().enumerate().take(k).skip(j) {
             if v.abs() > best {
@@ -509,16 +626,19 @@ fn eliminate_unblocked(f: &mut [f64], m: usize, k: usize, perm: &mut [u32]) -> R
         }
         if piv != j {
             perm.swap(j, piv);
-            for c in 0..m {
-                f.swap(c * m + j, c * m + piv);
+            for c in 0..k {
+                panel.swap(c * m + j, c * m + piv);
+            }
+            for c in 0..p {
+                u12.swap(c * k + j, c * k + piv);
             }
         }
-        let inv = 1.0 / f[j * m + j];
-        for v in &mut f[j * m + j + 1..(j + 1) * m] {
+        let inv = 1.0 / panel[j * m + j];
+        for v in &mut panel[j * m + j + 1..(j + 1) * m] {
             *v *= inv;
         }
         // Rank-1 update of the rest of the panel (columns j+1..k).
-        let (left, right) = f.split_at_mut((j + 1) * m);
+        let (left, right) = panel.split_at_mut((j + 1) * m);
         let lcol = &left[j * m..];
         for c in 0..k - j - 1 {
             let dst = &mut right[c * m..(c + 1) * m];
@@ -530,37 +650,16 @@ fn eliminate_unblocked(f: &mut [f64], m: usize, k: usize, perm: &mut [u32]) -> R
             }
         }
     }
-    let p = m - k;
-    // U12 = L11⁻¹ F12 (rows already swapped) and F22 ← F22 − L21 U12, one column of F12 at a time.
-    let (panel, rest) = f.split_at_mut(k * m);
-    if k * p * p < DENSE_KERNEL_MIN_FLOPS {
-        for c in 0..p {
-            let dst = &mut rest[c * m..(c + 1) * m];
-            for j in 0..k {
-                let u = dst[j];
-                if u != 0.0 {
-                    let lcol = &panel[j * m..(j + 1) * m];
-                    for i in j + 1..m {
-                        dst[i] -= lcol[i] * u;
-                    }
-                }
-            }
-        }
-        return Ok(());
-    }
-    schur_update(panel, rest, m, k);
     Ok(())
 }
 
-fn eliminate_blocked(
-    f: &mut [f64],
+/// faer's dense partial pivoting LU of `F11`, then `L21 = F21 U11⁻¹`; the permutation is left in `scratch`.
+fn factor_panel_blocked(
+    panel: &mut [f64],
     m: usize,
     k: usize,
-    perm: &mut [u32],
     scratch: &mut DenseScratch,
 ) -> Result<(), usize> {
-    let p = m - k;
-    let (panel, rest) = f.split_at_mut(k * m);
     {
         let a = MatMut::from_column_major_slice_with_stride_mut(&mut *panel, m, k, m);
         let (f11, _) = a.split_at_row_mut(k);
@@ -574,47 +673,11 @@ fn eliminate_blocked(
             return Err(j);
         }
     }
-    {
-        // L21 = F21 U11⁻¹, i.e. U11ᵀ L21ᵀ = F21ᵀ.
-        let a = MatMut::from_column_major_slice_with_stride_mut(&mut *panel, m, k, m);
-        let (f11, f21) = a.split_at_row_mut(k);
-        solve_lower_triangular_in_place(f11.as_ref().transpose(), f21.transpose_mut(), Par::Seq);
-    }
-    for (i, &src) in scratch.perm[..k].iter().enumerate() {
-        perm[i] = src as u32;
-    }
-    // The same row permutation for F12, one column at a time.
-    for c in 0..p {
-        let col = &mut rest[c * m..c * m + k];
-        scratch.row[..k].copy_from_slice(col);
-        for (i, &src) in scratch.perm[..k].iter().enumerate() {
-            col[i] = scratch.row[src];
-        }
-    }
-    if p > 0 {
-        schur_update(panel, rest, m, k);
-    }
+    // L21 = F21 U11⁻¹, i.e. U11ᵀ L21ᵀ = F21ᵀ.
+    let a = MatMut::from_column_major_slice_with_stride_mut(panel, m, k, m);
+    let (f11, f21) = a.split_at_row_mut(k);
+    solve_lower_triangular_in_place(f11.as_ref().transpose(), f21.transpose_mut(), Par::Seq);
     Ok(())
-}
-
-/// `U12 ← L11⁻¹ F12`, then `F22 ← F22 − L21 U12` with faer's dense kernels; `panel` is the front's first `k`
-/// columns, `rest` the other `m − k`.
-fn schur_update(panel: &[f64], rest: &mut [f64], m: usize, k: usize) {
-    let p = m - k;
-    let l = MatRef::from_column_major_slice_with_stride(panel, m, k, m);
-    let r = MatMut::from_column_major_slice_with_stride_mut(rest, m, p, m);
-    let (mut u12, mut f22) = r.split_at_row_mut(k);
-    // One thread: two measured slower on the 2-core machine even for the largest fronts (docs/benchmark.md).
-    let par = Par::Seq;
-    solve_unit_lower_triangular_in_place(l.get(..k, ..), u12.as_mut(), par);
-    matmul(
-        f22.as_mut(),
-        Accum::Add,
-        l.get(k.., ..),
-        u12.as_ref(),
-        -1.0,
-        par,
-    );
 }
 
 /// A postorder of the forest given by `parent` (children before their parent, every subtree contiguous).
@@ -788,27 +851,79 @@ mod tests {
         assert!(r < 1e-12, "relative residual {r:e}");
     }
 
+    /// Eliminates the first `k` of the `m × m` column-major front `f` through [`eliminate`] and returns
+    /// the front as one matrix again (`[L11\U11 U12; L21 F22 − L21 U12]`) and the row permutation.
+    fn eliminate_front(
+        f: &[f64],
+        m: usize,
+        k: usize,
+        blocked: bool,
+    ) -> Result<(Vec<f64>, Vec<u32>), usize> {
+        let p = m - k;
+        let mut panel = f[..m * k].to_vec();
+        let mut u12: Vec<f64> = (0..p)
+            .flat_map(|c| f[(k + c) * m..(k + c) * m + k].to_vec())
+            .collect();
+        let mut f22 = vec![f64::NAN; p * p];
+        let mut perm = vec![0u32; k];
+        let mut dense = DenseScratch::new(k).unwrap();
+        if blocked {
+            factor_panel_blocked(&mut panel, m, k, &mut dense)?;
+            for (i, &src) in dense.perm[..k].iter().enumerate() {
+                perm[i] = src as u32;
+            }
+            for c in 0..p {
+                let col: Vec<f64> = u12[c * k..(c + 1) * k].to_vec();
+                for i in 0..k {
+                    u12[c * k + i] = col[perm[i] as usize];
+                }
+            }
+            let l = MatRef::from_column_major_slice_with_stride(&panel, m, k, m);
+            let mut u = MatMut::from_column_major_slice_mut(&mut u12, k, p);
+            solve_unit_lower_triangular_in_place(l.get(..k, ..), u.as_mut(), Par::Seq);
+            matmul(
+                MatMut::from_column_major_slice_mut(&mut f22, p, p),
+                Accum::Replace,
+                l.get(k.., ..),
+                u.as_ref(),
+                -1.0,
+                Par::Seq,
+            );
+        } else {
+            eliminate(&mut panel, &mut u12, &mut f22, m, k, &mut perm, &mut dense)?;
+        }
+        let mut out = f.to_vec();
+        out[..m * k].copy_from_slice(&panel);
+        for c in 0..p {
+            out[(k + c) * m..(k + c) * m + k].copy_from_slice(&u12[c * k..(c + 1) * k]);
+            for i in 0..p {
+                out[(k + c) * m + k + i] += f22[c * p + i];
+            }
+        }
+        Ok((out, perm))
+    }
+
     #[test]
     fn eliminates_a_front_and_refuses_a_zero_block() {
-        let mut dense = DenseScratch::new(4).unwrap();
-        let mut perm = [0u32; 1];
         // Three unknowns, one eliminated: the block's only candidate is 0, the column's 1 lies in a row of a
         // later supernode.
-        let mut f = vec![0.0, 1.0, 0.5, 1.0, 2.0, 0.0, 1.0, 0.0, 2.0];
-        assert_eq!(eliminate(&mut f, 3, 1, &mut perm, &mut dense), Err(0));
+        let f = [0.0, 1.0, 0.5, 1.0, 2.0, 0.0, 1.0, 0.0, 2.0];
+        assert_eq!(eliminate_front(&f, 3, 1, false), Err(0));
         // A sound pivot: L21 = column / pivot, Schur complement F22 − L21 U12.
-        let mut f = vec![4.0, 1.0, 2.0, 1.0, 2.0, 0.0, 1.0, 0.0, 2.0];
-        eliminate(&mut f, 3, 1, &mut perm, &mut dense).unwrap();
+        let f = [4.0, 1.0, 2.0, 1.0, 2.0, 0.0, 1.0, 0.0, 2.0];
+        let (out, _) = eliminate_front(&f, 3, 1, false).unwrap();
         let expected = [4.0, 0.25, 0.5, 1.0, 1.75, -0.5, 1.0, -0.25, 1.5];
-        for (a, b) in f.iter().zip(expected) {
-            assert!((a - b).abs() < 1e-15, "{f:?}");
+        for (a, b) in out.iter().zip(expected) {
+            assert!((a - b).abs() < 1e-15, "{out:?}");
         }
     }
 
     #[test]
     fn blocked_and_unblocked_elimination_agree() {
-        // A front of 70 unknowns, 40 eliminated (above BLOCKED_MIN_COLUMNS), with pivoting needed.
+        // A front of 70 unknowns, 40 eliminated (above BLOCKED_MIN_COLUMNS), with pivoting needed; the
+        // blocked kernel is what `eliminate` takes for this size.
         let (m, k) = (70, 40);
+        assert!(k > BLOCKED_MIN_COLUMNS);
         let front: Vec<f64> = (0..m * m)
             .map(|i| {
                 let (r, c) = (i % m, i / m);
@@ -820,11 +935,8 @@ mod tests {
                 }
             })
             .collect();
-        let mut dense = DenseScratch::new(k).unwrap();
-        let (mut a, mut b) = (front.clone(), front);
-        let (mut pa, mut pb) = (vec![0u32; k], vec![0u32; k]);
-        eliminate_blocked(&mut a, m, k, &mut pa, &mut dense).unwrap();
-        eliminate_unblocked(&mut b, m, k, &mut pb).unwrap();
+        let (a, pa) = eliminate_front(&front, m, k, true).unwrap();
+        let (b, pb) = eliminate_front(&front, m, k, false).unwrap();
         assert_eq!(pa, pb);
         assert!(pa.iter().enumerate().any(|(i, &p)| p as usize != i));
         let diff = a

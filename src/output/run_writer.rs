@@ -59,6 +59,7 @@ pub struct RunWriter<'m> {
     pub nonzeros: usize,
     pub factorisations: usize,
     pub lu_fallbacks: usize,
+    pub lu_refinements: usize,
     pub assembly_s: f64,
     pub factorisation_s: f64,
 }
@@ -103,6 +104,7 @@ impl<'m> RunWriter<'m> {
             nonzeros: 0,
             factorisations: 0,
             lu_fallbacks: 0,
+            lu_refinements: 0,
             assembly_s: 0.0,
             factorisation_s: 0.0,
         })
@@ -374,6 +376,7 @@ impl Observer for RunWriter<'_> {
         self.nonzeros = view.system.assembler.nnz();
         self.factorisations = view.system.factorisations;
         self.lu_fallbacks = view.system.lu.frontal_refusals();
+        self.lu_refinements = view.system.lu.refinements();
         self.assembly_s = view.system.time_assembly;
         self.factorisation_s = view.system.time_factor;
         self.records.push(rec.clone());

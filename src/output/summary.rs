@@ -27,6 +27,8 @@ pub struct Summary {
     /// Tangents the multifrontal LU refused (a weak pivot inside a supernode) and faer's LU factorised
     /// (`linsolve::frontal`).
     pub lu_fallbacks: usize,
+    /// Iterative refinement steps on multifrontal LU solutions (a backward error above 1e-14).
+    pub lu_refinements: usize,
     pub cutbacks: usize,
     /// Converged steps rejected by the energy-accuracy test and retried smaller.
     pub accuracy_rejections: usize,
