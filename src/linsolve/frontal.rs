@@ -117,23 +117,35 @@ impl FrontalLu {
             }
             None => ((0..n as u32).collect(), (0..n as u32).collect()),
         };
-        let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else {
-            return Err(SolveError::Symbolic(
-                "faer returned a simplicial structure where a supernodal one was asked for".into(),
-            ));
-        };
-        let ns = sn.n_supernodes();
-        let begin: Vec<u32> = sn.supernode_begin().to_vec();
-        let end: Vec<u32> = sn.supernode_end().to_vec();
-        let mut pattern_ptr = Vec::with_capacity(ns + 1);
-        let mut below = Vec::new();
-        pattern_ptr.push(0u32);
+        // Supernodes: faer's, or one per column where faer chose the simplicial structure (it does when
+        // elimination costs no flops, e.g. a diagonal or tiny matrix).
+        let mut begin = Vec::new();
+        let mut end = Vec::new();
+        let mut pattern_ptr = vec![0u32];
+        let mut below: Vec<u32> = Vec::new();
+        match symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(sn) => {
+                begin.extend_from_slice(sn.supernode_begin());
+                end.extend_from_slice(sn.supernode_end());
+                for s in 0..sn.n_supernodes() {
+                    below.extend_from_slice(sn.supernode(s).pattern());
+                    pattern_ptr.push(below.len() as u32);
+                }
+            }
+            SymbolicCholeskyRaw::Simplicial(sc) => {
+                for j in 0..n {
+                    begin.push(j as u32);
+                    end.push(j as u32 + 1);
+                    let col = &sc.row_idx()[sc.col_ptr()[j] as usize..sc.col_ptr()[j + 1] as usize];
+                    below.extend(col.iter().filter(|&&r| r as usize > j));
+                    pattern_ptr.push(below.len() as u32);
+                }
+            }
+        }
+        let ns = begin.len();
+        // Sorted, so that a child's rows map to increasing positions of its parent's front.
         for s in 0..ns {
-            // Sorted, so that a child's rows map to increasing positions of its parent's front.
-            let from = below.len();
-            below.extend_from_slice(sn.supernode(s).pattern());
-            below[from..].sort_unstable();
-            pattern_ptr.push(below.len() as u32);
+            below[pattern_ptr[s] as usize..pattern_ptr[s + 1] as usize].sort_unstable();
         }
 
         let mut super_of = vec![0u32; n];
@@ -1037,6 +1049,24 @@ mod tests {
             assert!(s.refinements() > 0, "no refinement");
             assert_eq!(s.frontal_refusals(), usize::from(!refined_only));
             assert!(worst < 1e-11, "residual {worst:e}");
+        }
+    }
+
+    #[test]
+    fn a_structure_faer_keeps_simplicial_gets_one_supernode_per_column() {
+        // Elimination without flops (a diagonal matrix): faer returns its simplicial structure even when
+        // asked for supernodes (the single-interface verification models met this).
+        let n = 5;
+        let p = Pattern::from_entries(n, (0..n as u32).map(|i| (i, i)).collect()).unwrap();
+        let v: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
+        let t: Vec<u32> = (0..n as u32).collect();
+        let mut f = FrontalLu::new(&p, &t).unwrap();
+        assert_eq!(f.begin.len(), n);
+        f.factorize(&v).unwrap();
+        let mut x = vec![1.0; n];
+        f.solve_in_place(&mut x, 1);
+        for (i, x) in x.iter().enumerate() {
+            assert!((x * (1.0 + i as f64) - 1.0).abs() < 1e-15);
         }
     }
 

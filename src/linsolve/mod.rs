@@ -195,6 +195,8 @@ pub struct LuSolver {
     /// factorised, and the iterative refinement steps done on its solutions.
     frontal_refusals: usize,
     refinements: usize,
+    /// The multifrontal analysis failed: faer's LU for every unsymmetric matrix.
+    frontal_unavailable: bool,
     /// `‖A‖∞` of the matrix the multifrontal LU factorised.
     norm_inf: f64,
     /// Set once a symmetric matrix was not positive definite: LU from then on.
@@ -276,6 +278,7 @@ impl LuSolver {
             lu: None,
             frontal_refusals: 0,
             refinements: 0,
+            frontal_unavailable: false,
             norm_inf: 0.0,
             cholesky_failed: false,
             factorised: None,
@@ -456,8 +459,12 @@ impl LuSolver {
             }
         }
         if self.method == Method::Auto && !self.transpose.is_empty() {
-            if self.frontal.is_none() {
-                self.frontal = Some(FrontalLu::new(&self.pattern, &self.transpose)?);
+            if self.frontal.is_none() && !self.frontal_unavailable {
+                // An analysis that fails (out of memory, an unexpected structure) leaves faer's LU.
+                match FrontalLu::new(&self.pattern, &self.transpose) {
+                    Ok(f) => self.frontal = Some(f),
+                    Err(_) => self.frontal_unavailable = true,
+                }
             }
             if let Some(frontal) = self.frontal.as_mut() {
                 self.norm_inf = self.pattern.row_sum_max(vals);
