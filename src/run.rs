@@ -211,6 +211,7 @@ pub fn run(case: &Case, options: &RunOptions) -> Result<RunResult, Error> {
     summary.factorisations = writer.factorisations;
     summary.lu_fallbacks = writer.lu_fallbacks;
     summary.lu_refinements = writer.lu_refinements;
+    summary.frozen_secant_points = writer.frozen_secant_points;
     summary.assembly_s = writer.assembly_s;
     summary.factorisation_s = writer.factorisation_s;
     summary.peak_load_N = peak.load_n;

@@ -26,8 +26,7 @@
 //!   the path passes the peak with implicit steps only (no rescue step) and falls below half of it, with the
 //!   energy imbalance below 1 % at every step; the run completes to 20 % of the peak; at the peak more fully
 //!   cracked interfaces are tension-dominated than shear-dominated. The frictionless UCS completes to 20 % of
-//!   the peak, implicitly to 25 % and with at most 10 rescue steps below, the imbalance below 1 % at every
-//!   step.
+//!   the peak with implicit steps, the imbalance below 1 % at every step.
 //!
 //! Status (this commit; #[ignore]d with the reason, run with --ignored): four tests fail.
 //! - `brazilian_post_peak_is_traced_to_20_percent_of_the_peak`: the disc stops at step 466 with the load
@@ -587,38 +586,21 @@ fn ucs_post_peak_is_traced_to_20_percent_of_the_peak() {
     assert_post_peak_traced("ucs", &runs().ucs);
 }
 
-/// The frictionless UCS on its default mesh is traced to the 20 % stop, with implicit steps down to 25 % of
-/// the peak and at most 10 rescue steps below (the case enables them for the contact flip at 21.6 %), the
-/// energy imbalance below 1 % at every step.
+/// The frictionless UCS on its default mesh is traced to the 20 % stop with implicit steps only, the energy
+/// imbalance below 1 % at every step.
 #[test]
 fn ucs_frictionless_post_peak_is_traced_to_20_percent_of_the_peak() {
     let r = &runs().ucs_frictionless;
     assert_post_peak_traced("ucs_frictionless", r);
-    let s = &r.result.summary;
-    let records = &r.result.outcome.records;
-    let (worst, _) = common::largest_energy_imbalance(records);
-    let first_rescue_fraction = s.rescue_steps.first().map(|&step| {
-        let before = records
-            .iter()
-            .rfind(|rec| rec.step < step)
-            .expect("a step before");
-        before.load_n / s.peak_load_N
-    });
+    let (worst, _) = common::largest_energy_imbalance(&r.result.outcome.records);
     eprintln!(
-        "ucs_frictionless: UCS {:.3} MPa, {} rescue steps (from {:?} of the peak), largest |imbalance| \
-         {worst:.3e}",
-        s.ucs_Pa.unwrap_or(f64::NAN) / 1e6,
-        s.rescue_steps.len(),
-        first_rescue_fraction
+        "ucs_frictionless: UCS {:.3} MPa, {} rescue steps, largest |imbalance| {worst:.3e}",
+        r.result.summary.ucs_Pa.unwrap_or(f64::NAN) / 1e6,
+        r.result.summary.rescue_steps.len()
     );
     assert!(
-        first_rescue_fraction.is_none_or(|f| f < 0.25),
-        "a rescue step above 25 % of the peak: {first_rescue_fraction:?}"
-    );
-    assert!(
-        s.rescue_steps.len() <= 10,
-        "{} rescue steps",
-        s.rescue_steps.len()
+        r.result.summary.rescue_steps.is_empty(),
+        "rescue steps taken"
     );
     assert!(worst < 0.01, "energy imbalance {worst:.3e} exceeds 1 %");
 }

@@ -60,6 +60,7 @@ pub struct RunWriter<'m> {
     pub factorisations: usize,
     pub lu_fallbacks: usize,
     pub lu_refinements: usize,
+    pub frozen_secant_points: usize,
     pub assembly_s: f64,
     pub factorisation_s: f64,
 }
@@ -105,6 +106,7 @@ impl<'m> RunWriter<'m> {
             factorisations: 0,
             lu_fallbacks: 0,
             lu_refinements: 0,
+            frozen_secant_points: 0,
             assembly_s: 0.0,
             factorisation_s: 0.0,
         })
@@ -377,6 +379,7 @@ impl Observer for RunWriter<'_> {
         self.factorisations = view.system.factorisations;
         self.lu_fallbacks = view.system.lu.frontal_refusals();
         self.lu_refinements = view.system.lu.refinements();
+        self.frozen_secant_points = view.system.frozen_secants;
         self.assembly_s = view.system.time_assembly;
         self.factorisation_s = view.system.time_factor;
         self.records.push(rec.clone());

@@ -38,6 +38,9 @@ pub struct Summary {
     /// and those point-steps summed (`solver::newton::HOLD_AFTER_FLIPS`).
     pub held_elastic_steps: usize,
     pub held_elastic_points: usize,
+    /// Point-steps (failed attempts included) in which a fully damaged point kept its secant tangent after flipping between pieces of
+    /// its law (`solver::newton::FREEZE_SECANT_AFTER_FLIPS`).
+    pub frozen_secant_points: usize,
     /// Steps taken as rescue steps (IMPL-EX, `control.rescue`), in order.
     pub rescue_steps: Vec<usize>,
     /// Largest load of the path (N, for the case's thickness).

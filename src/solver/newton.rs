@@ -10,7 +10,7 @@ use crate::assembly::{Assembler, AssemblyError, Energies, PointResult, PointRule
 use crate::law::gbk::{GbkState, Regime};
 use crate::linsolve::{LuSolver, SolveError};
 use crate::model::{InterfaceLaw, Model};
-use nalgebra::Vector2;
+use nalgebra::{Matrix2, Vector2};
 
 /// Why a step's iterations failed (the step is then rolled back and cut).
 #[derive(Debug, thiserror::Error)]
@@ -41,6 +41,9 @@ pub const HOLD_AFTER_FLIPS: u8 = 3;
 /// Largest yield value of a held point at convergence, as a fraction of its σt0; beyond it the step fails
 /// (and is cut).
 pub const HELD_OVERSHOOT: f64 = 3e-2;
+/// A point whose piece of the law (regime or trial branch) changes this many times between accepted
+/// iterates of one step keeps its last secant tangent for the rest of the step (the residual stays exact).
+pub const FREEZE_SECANT_AFTER_FLIPS: u8 = 3;
 
 /// Tolerances of one step.
 #[derive(Clone, Copy, Debug)]
@@ -88,6 +91,12 @@ pub struct System<'m> {
     held: Vec<[bool; 2]>,
     n_held: usize,
     flips: Vec<[u8; 2]>,
+    /// Changes of piece of every point between accepted iterates of the current step, and the secant
+    /// tangent frozen for those that reached [`FREEZE_SECANT_AFTER_FLIPS`].
+    piece_flips: Vec<[u8; 2]>,
+    frozen: Vec<[Option<Matrix2<f64>>; 2]>,
+    /// Point-steps with a frozen secant, over the run.
+    pub frozen_secants: usize,
     /// IMPL-EX: when set, every point takes its prescribed inelastic increment (m) instead of the implicit
     /// update ([`PointRule::Extrapolated`]); see [`Self::implicit_update`].
     pub extrapolation: Option<Vec<[Vector2<f64>; 2]>>,
@@ -140,6 +149,9 @@ impl<'m> System<'m> {
             held: vec![[false; 2]; model.mesh.interfaces.len()],
             n_held: 0,
             flips: vec![[0; 2]; model.mesh.interfaces.len()],
+            piece_flips: vec![[0; 2]; model.mesh.interfaces.len()],
+            frozen: vec![[None; 2]; model.mesh.interfaces.len()],
+            frozen_secants: 0,
             extrapolation: None,
             f_scratch: vec![0.0; 2 * model.nodes()],
         })
@@ -185,18 +197,23 @@ impl<'m> System<'m> {
         };
         self.assembler
             .update_points(model, committed, &self.u_full, &mut state.points, rule)?;
-        if let Some(prev) = previous {
-            for (now, before) in state.points.iter_mut().zip(prev) {
-                for (p, q) in now.iter_mut().zip(before) {
-                    if p.response.same_piece(&q.response) {
-                        continue;
+        for (i, now) in state.points.iter_mut().enumerate() {
+            for (k, p) in now.iter_mut().enumerate() {
+                let before = previous.map(|prev| &prev[i][k]);
+                match before {
+                    Some(q) if !p.response.same_piece(&q.response) => {
+                        let du = p.jump - q.jump;
+                        let n2 = du.norm_squared();
+                        if n2 > 0.0 {
+                            let dt = p.response.traction - q.response.traction;
+                            let d = p.response.tangent;
+                            p.response.tangent = d + (dt - d * du) * du.transpose() / n2;
+                        }
                     }
-                    let du = p.jump - q.jump;
-                    let n2 = du.norm_squared();
-                    if n2 > 0.0 {
-                        let dt = p.response.traction - q.response.traction;
-                        let d = p.response.tangent;
-                        p.response.tangent = d + (dt - d * du) * du.transpose() / n2;
+                    _ => {
+                        if let Some(d) = self.frozen[i][k] {
+                            p.response.tangent = d;
+                        }
                     }
                 }
             }
@@ -319,6 +336,8 @@ impl<'m> System<'m> {
         let n = self.model.dofs.n_eq;
         self.held.iter_mut().for_each(|h| *h = [false; 2]);
         self.flips.iter_mut().for_each(|f| *f = [0; 2]);
+        self.piece_flips.iter_mut().for_each(|f| *f = [0; 2]);
+        self.frozen.iter_mut().for_each(|f| *f = [None; 2]);
         self.n_held = 0;
         let loose_ok = |rel: f64, lin: &Linearised| {
             rel <= settings.loose_tolerance
@@ -452,6 +471,7 @@ impl<'m> System<'m> {
                 rel = r;
                 lin = l;
             }
+            self.freeze_flipping_secants(committed, &state.points, &base.points);
             if settings.hold_flipping_points
                 && self.hold_flipping_points(&state.points, &base.points)
             {
@@ -497,6 +517,38 @@ impl System<'_> {
         }
         self.n_held += newly;
         newly > 0
+    }
+
+    /// Counts the points whose piece of the law (regime or trial branch) changed from the accepted iterate
+    /// `before` to `now`, and freezes the tangent `now` carries (the secant through both, see
+    /// [`Self::evaluate_against`]) for those that did so [`FREEZE_SECANT_AFTER_FLIPS`] times in this step.
+    /// A point that keeps crossing a kink gets the secant only in the iterations right after a crossing and
+    /// its one-sided tangent in between, which sends the next iterate back across: on the frictionless UCS a
+    /// fully damaged interface sliding in contact alternated between friction and its open branch at every
+    /// iterate of step 437 and no control mode converged. With the secant kept, the iteration sees one
+    /// slope across the kink and contracts.
+    fn freeze_flipping_secants(
+        &mut self,
+        committed: &[[GbkState; 2]],
+        now: &[[PointResult; 2]],
+        before: &[[PointResult; 2]],
+    ) {
+        for (i, (p, q)) in now.iter().zip(before).enumerate() {
+            for k in 0..2 {
+                // Only fully damaged points (their kinks are the contact ones); loading ↔ unloading flips of
+                // softening points are the held points' business (`hold_flipping_points`).
+                if p[k].response.same_piece(&q[k].response) || committed[i][k].d < 1.0 {
+                    continue;
+                }
+                self.piece_flips[i][k] = self.piece_flips[i][k].saturating_add(1);
+                if self.piece_flips[i][k] >= FREEZE_SECANT_AFTER_FLIPS {
+                    if self.frozen[i][k].is_none() {
+                        self.frozen_secants += 1;
+                    }
+                    self.frozen[i][k] = Some(p[k].response.tangent);
+                }
+            }
+        }
     }
 
     /// The converged result, after checking the overshoot of the held points.
