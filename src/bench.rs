@@ -261,8 +261,7 @@ pub fn measure(h: f64, repeats: usize, method: Method) -> Result<BenchRow, Bench
     let model = build_model(&case, laced)?;
     let mesh_s = t0.elapsed().as_secs_f64();
 
-    let (mut pattern_t, mut assembly_t, mut symbolic_t, mut numeric_t, mut solve_t) =
-        (vec![], vec![], vec![], vec![], vec![]);
+    let (mut pattern_t, mut assembly_t, mut symbolic_t) = (vec![], vec![], vec![]);
     let mut assembler = None;
     for _ in 0..repeats {
         let t = Instant::now();
@@ -307,20 +306,8 @@ pub fn measure(h: f64, repeats: usize, method: Method) -> Result<BenchRow, Bench
         });
     };
     let n = model.dofs.n_eq;
-    let mut rhs = vec![0.0; 2 * n];
-    for _ in 0..repeats {
-        let t = Instant::now();
-        lu.refactorize(&values)?;
-        numeric_t.push(t.elapsed().as_secs_f64());
-        rhs[..n].copy_from_slice(&model.reference_load);
-        rhs[n..]
-            .iter_mut()
-            .enumerate()
-            .for_each(|(i, v)| *v = ((i % 7) as f64) - 3.0);
-        let t = Instant::now();
-        lu.solve_in_place(&mut rhs, 2)?;
-        solve_t.push(t.elapsed().as_secs_f64());
-    }
+    let (numeric_t, solve_t) =
+        time_factorisations(&mut lu, &values, &model.reference_load, repeats)?;
     let factorisation = lu.factorisation().map_or("none", |f| f.name()).to_string();
     let factor_entries = lu.cholesky_factor_entries();
 
@@ -335,20 +322,8 @@ pub fn measure(h: f64, repeats: usize, method: Method) -> Result<BenchRow, Bench
             }
         }
     }
-    let (mut unsym_numeric_t, mut unsym_solve_t) = (Vec::new(), Vec::new());
-    for _ in 0..repeats {
-        let t = Instant::now();
-        lu.refactorize(&unsymmetric)?;
-        unsym_numeric_t.push(t.elapsed().as_secs_f64());
-        rhs[..n].copy_from_slice(&model.reference_load);
-        rhs[n..]
-            .iter_mut()
-            .enumerate()
-            .for_each(|(i, v)| *v = ((i % 7) as f64) - 3.0);
-        let t = Instant::now();
-        lu.solve_in_place(&mut rhs, 2)?;
-        unsym_solve_t.push(t.elapsed().as_secs_f64());
-    }
+    let (unsym_numeric_t, unsym_solve_t) =
+        time_factorisations(&mut lu, &unsymmetric, &model.reference_load, repeats)?;
     let unsymmetric_factorisation = lu.factorisation().map_or("none", |f| f.name()).to_string();
     drop(lu);
 
@@ -386,6 +361,33 @@ pub fn measure(h: f64, repeats: usize, method: Method) -> Result<BenchRow, Bench
         run_s,
         peak_memory_bytes: crate::output::summary::peak_memory_bytes(),
     })
+}
+
+/// Times `repeats` numeric factorisations of `vals` (always refactorised) and two-column solves with the
+/// reference load and a fixed second column; returns both lists of times (s).
+fn time_factorisations(
+    lu: &mut LuSolver,
+    vals: &[f64],
+    reference_load: &[f64],
+    repeats: usize,
+) -> Result<(Vec<f64>, Vec<f64>), BenchError> {
+    let n = reference_load.len();
+    let mut rhs = vec![0.0; 2 * n];
+    let (mut numeric, mut solve) = (Vec::new(), Vec::new());
+    for _ in 0..repeats {
+        let t = Instant::now();
+        lu.refactorize(vals)?;
+        numeric.push(t.elapsed().as_secs_f64());
+        rhs[..n].copy_from_slice(reference_load);
+        rhs[n..]
+            .iter_mut()
+            .enumerate()
+            .for_each(|(i, v)| *v = ((i % 7) as f64) - 3.0);
+        let t = Instant::now();
+        lu.solve_in_place(&mut rhs, 2)?;
+        solve.push(t.elapsed().as_secs_f64());
+    }
+    Ok((numeric, solve))
 }
 
 fn method_name(method: Method) -> &'static str {

@@ -337,13 +337,22 @@ impl FrontalLu {
                 .iter()
                 .map(|&c| n_rows(c as usize).pow(2))
                 .sum::<usize>();
-            let mut at = top;
-            for &c in kids {
-                let c = c as usize;
-                let pc = n_rows(c);
-                let slots = &parent_slot[pattern_ptr[c] as usize..pattern_ptr[c + 1] as usize];
-                let nb = in_parent_block[c] as usize;
-                let block = &stack[at..at + pc * pc];
+            // Each child's (slots in this front, how many fall in this block, contribution block, size).
+            let child_blocks = || {
+                kids.iter().scan(top, |at, &c| {
+                    let c = c as usize;
+                    let pc = n_rows(c);
+                    let start = *at;
+                    *at += pc * pc;
+                    Some((
+                        &parent_slot[pattern_ptr[c] as usize..pattern_ptr[c + 1] as usize],
+                        in_parent_block[c] as usize,
+                        &stack[start..start + pc * pc],
+                        pc,
+                    ))
+                })
+            };
+            for (slots, nb, block, pc) in child_blocks() {
                 for (bcol, &sc) in slots.iter().enumerate() {
                     let src = &block[bcol * pc..(bcol + 1) * pc];
                     let sc = sc as usize;
@@ -359,20 +368,13 @@ impl FrontalLu {
                         }
                     }
                 }
-                at += pc * pc;
             }
 
             let f22 = &mut front[..p * p];
             eliminate(panel, u12, f22, m, k, &mut row_perm[b..e], dense)
                 .map_err(|j| FrontalError::ZeroPivot { column: b + j })?;
 
-            let mut at = top;
-            for &c in kids {
-                let c = c as usize;
-                let pc = n_rows(c);
-                let slots = &parent_slot[pattern_ptr[c] as usize..pattern_ptr[c + 1] as usize];
-                let nb = in_parent_block[c] as usize;
-                let block = &stack[at..at + pc * pc];
+            for (slots, nb, block, pc) in child_blocks() {
                 for (bcol, &sc) in slots.iter().enumerate().skip(nb) {
                     let src = &block[bcol * pc + nb..(bcol + 1) * pc];
                     let dst = &mut f22[(sc as usize - k) * p..(sc as usize - k + 1) * p];
@@ -380,7 +382,6 @@ impl FrontalLu {
                         dst[sr as usize - k] += v;
                     }
                 }
-                at += pc * pc;
             }
             stack[top..top + p * p].copy_from_slice(f22);
             top += p * p;
