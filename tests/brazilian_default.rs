@@ -1,7 +1,7 @@
 //! The default Brazilian disc (`cases/brazilian.toml` on its committed h = 1 mm mesh, 29 260 equations) is
 //! followed past the peak with implicit Newton steps only (`control.rescue = false`) until the load has
-//! fallen below 65 % of the peak (the case's stop edited from 20 % to 65 % to keep the test near two
-//! minutes).
+//! fallen below 65 % of the peak (the case's stop edited from 20 % to 65 % to keep the test near one
+//! minute with the multifrontal LU; it took about two with faer's).
 //!
 //! What it guards: until 2026-12-15 every attempt at the step where the load reached 74 % of the peak
 //! (2835 N) cycled at a relative residual of 3e-3. One fully damaged interface (D = 1) sliding closed in
