@@ -5,7 +5,8 @@
 //! Sizes: the disc at h = 3 mm, the UCS specimen at h = 4 mm (825 triangles, 1198 interfaces). The disc case
 //! takes rescue steps (`control.rescue = true`); of the sizes tried with them (3, 3.5, 4 mm) 3 mm went
 //! furthest past the peak within the 1 % energy limit (40 % of the peak at first, 31 % after the dissipation
-//! threshold of 2026-12-15, 32.9 % after the trial-branch secant update of the same day). The UCS specimen
+//! threshold of 2026-12-15, 32.9 % after the trial-branch secant update of the same day, 35.9 % with the
+//! multifrontal LU's round-off). The UCS specimen
 //! at 4 mm passes its peak with implicit steps only and is followed to 43.8 % of it. The coarse UCS paths are
 //! chaotic (docs/results_ucs.md: zig-zag bands jam): with the trial-branch update 5 mm stops at 51 % (39 %
 //! before) and 6 mm at 86 %; with `optimal_iterations = 7` 4 mm stops at 88 % and 5 mm at 84 %.
@@ -29,10 +30,10 @@
 //!   the peak with implicit steps, the imbalance below 1 % at every step.
 //!
 //! Status (this commit; #[ignore]d with the reason, run with --ignored): four tests fail.
-//! - `brazilian_post_peak_is_traced_to_20_percent_of_the_peak`: the disc stops at step 466 with the load
-//!   at 32.9 % of the peak: a rescue step would bring the energy imbalance above 1 %.
-//! - `brazilian_main_crack_joins_the_jaws`: at that stop 6 interfaces are fully cracked, in 3 connected
-//!   sets; the longest runs from −0.07 R to 0.26 R.
+//! - `brazilian_post_peak_is_traced_to_20_percent_of_the_peak`: the disc stops at step 490 with the load
+//!   at 35.9 % of the peak: a rescue step would bring the energy imbalance above 1 %.
+//! - `brazilian_main_crack_joins_the_jaws`: at that stop 5 interfaces are fully cracked, in 3 connected
+//!   sets; the longest runs from 0.37 R to 0.59 R.
 //! - `ucs_post_peak_is_traced_to_20_percent_of_the_peak`: the UCS stops at step 320 at 43.8 % of the peak
 //!   ("could not be completed by any control mode").
 //! - `ucs_tension_cracks_dominate_before_the_peak`: no interface is fully cracked at the peak (0 against 0);
@@ -255,7 +256,7 @@ fn crack_components(mesh: &LacedMesh, ids: &[usize]) -> Vec<Vec<usize>> {
 // Brazilian disc
 
 #[test]
-#[ignore = "known, issue 6 open: with rescue steps the coarse disc (h = 3 mm) stops at 32.9 % of the peak, before the rescue steps' energy imbalance would exceed 1 %; run with --ignored"]
+#[ignore = "known, issue 6 open: with rescue steps the coarse disc (h = 3 mm) stops at 35.9 % of the peak, before the rescue steps' energy imbalance would exceed 1 %; run with --ignored"]
 fn brazilian_post_peak_is_traced_to_20_percent_of_the_peak() {
     assert_post_peak_traced("brazilian", &runs().brazilian);
 }
@@ -330,7 +331,7 @@ fn brazilian_first_full_cracks_lie_in_the_central_third() {
 /// y ≤ −0.75 R (the crack may stop short of the jaws by their compressed wedges, h = 4 mm ≈ 0.16 R), and
 /// whose interfaces within |y| ≤ R/2 all lie within |x| < R/5: a diametral split, not edge spalling.
 #[test]
-#[ignore = "known, issue 6 open: the run stops (32.9 % of the peak) with 6 fully cracked interfaces in 3 sets, the longest from -0.07 R to 0.26 R; run with --ignored"]
+#[ignore = "known, issue 6 open: the run stops (35.9 % of the peak) with 5 fully cracked interfaces in 3 sets, the longest from 0.37 R to 0.59 R; run with --ignored"]
 fn brazilian_main_crack_joins_the_jaws() {
     let r = &runs().brazilian;
     let mesh = &r.result.model.mesh;

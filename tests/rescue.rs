@@ -8,8 +8,9 @@
 //! it is needed); rescue steps happen after the peak and are listed in summary.json; the run gets below
 //! 80 % of the peak; the energy ledger's imbalance stays below 2 % at every step (rescue steps are first-order;
 //! the run stops before a rescue step would exceed `RESCUE_MAX_IMBALANCE` = 1 %; implicit steps add the
-//! accuracy control's share). Measured on 2026-12-15: 39.1 % of the peak, worst imbalance 9.93e-3, 378
-//! rescue steps from step 329 (814 steps in all); without rescue 40.1 % (step 476). The rescue steps start
+//! accuracy control's share). Measured on 2026-12-15 (multifrontal LU): 39.4 % of the peak, worst imbalance
+//! 9.94e-3, 117 rescue steps from step 329 (569 steps in all); without rescue 54.3 % (step 420); with faer's
+//! LU the same run gave 39.1 % / 40.1 %: the coarse path is sensitive to round-off. The rescue steps start
 //! earlier than Newton's method stops (after 8 failed attempts at step 329, which a ninth implicit attempt
 //! under another mode would pass) and then cluster at a fixed lateral expansion (docs/solver.md, known
 //! issue 3), so on this mesh they gain little.
