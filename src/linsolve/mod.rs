@@ -9,10 +9,10 @@
 //!   cohesive model before softening. Its fill is that of `A`, not of `AᵀA`.
 //! - **LU** otherwise: first the multifrontal LU of [`frontal`] on the same symmetric structure (AMD
 //!   ordering, the Cholesky factor's supernodes; rows swapped only within a supernode), several times
-//!   cheaper than faer's LU on these matrices (docs/benchmark.md). When that refuses a pivot (the best one
-//!   inside its supernode below [`frontal::PIVOT_THRESHOLD`] × its column), faer's LU with partial
-//!   pivoting (supernodal, COLAMD ordering, the row/column structure planned on `AᵀA`) factorises that
-//!   matrix. A matrix that is symmetric but not positive definite (Cholesky meets a non-positive pivot) is
+//!   cheaper than faer's LU on these matrices (docs/benchmark.md). When that meets a zero pivot inside a
+//!   supernode, or a solution's backward error stays above [`BACKWARD_ERROR_LIMIT`] after refinement
+//!   ([`LuSolver::solve_in_place`]), faer's LU with partial pivoting (supernodal, COLAMD ordering, the
+//!   row/column structure planned on `AᵀA`) factorises that matrix. A matrix that is symmetric but not positive definite (Cholesky meets a non-positive pivot) is
 //!   factorised by LU, and so are all later ones (the tangent of a softening model rarely returns to
 //!   definiteness). Each analysis is done on the first matrix that needs it and kept.
 //!
