@@ -70,6 +70,7 @@ pub struct FrontalLu {
     /// Row permutation inside every supernode: row `i` of the factored block `b..e` is row
     /// `row_perm[b + i]` (block-local) of the assembled one.
     row_perm: Vec<u32>,
+    /// Workspace for a front's trailing block F22 (`front_rows²`).
     front: Vec<f64>,
     /// Largest number of rows below a supernode's block.
     front_rows: usize,
@@ -171,9 +172,9 @@ impl FrontalLu {
                 children[p].push(s as usize);
             }
         }
-        let mut factor_ptr = vec![0usize; ns + 1];
+        let mut factor_ptr = vec![0usize; ns];
         let mut k_max = 0usize;
-        let (mut front_len, mut stack_len, mut stack_peak) = (0usize, 0usize, 0usize);
+        let (mut stack_len, mut stack_peak) = (0usize, 0usize);
         let mut assembly_by_super: Vec<Vec<(u32, u32)>> = vec![Vec::new(); ns];
         let mut total = 0usize;
         for &s in &order {
@@ -236,11 +237,9 @@ impl FrontalLu {
             factor_ptr[s] = total;
             total += m * k + k * (m - k);
             k_max = k_max.max(k);
-            front_len = front_len.max((m - k) * (m - k));
             stack_len += (m - k).pow(2);
             stack_peak = stack_peak.max(stack_len);
         }
-        factor_ptr[ns] = total;
         for s in 0..ns {
             assembly.extend_from_slice(&assembly_by_super[s]);
             assembly_ptr.push(assembly.len() as u32);
@@ -275,7 +274,7 @@ impl FrontalLu {
             factor_ptr,
             values,
             row_perm: vec![0; n],
-            front: vec![0.0; front_len],
+            front: vec![0.0; front_rows * front_rows],
             front_rows,
             dense: DenseScratch::new(k_max)?,
             stack: vec![0.0; stack_peak],

@@ -3,8 +3,8 @@
 //!
 //! The matrix is square, stored in compressed sparse columns with `u32` indices; its pattern is symmetric
 //! (element blocks are square), its values may not be (the cohesive tangent is unsymmetric after
-//! softening). Two factorisations of faer 0.24 are used, behind one API:
-//! - **Cholesky** `LLᵀ` (supernodal, AMD ordering of the symmetric pattern) when the values are symmetric
+//! softening). Three factorisations are used, behind one API:
+//! - faer's **Cholesky** `LLᵀ` (supernodal, AMD ordering of the symmetric pattern) when the values are symmetric
 //!   (to `1e-12 √(a_ii a_jj)` per entry) and positive definite: every elastic tangent and every tangent of a
 //!   cohesive model before softening. Its fill is that of `A`, not of `AᵀA`.
 //! - **LU** otherwise: first the multifrontal LU of [`frontal`] on the same symmetric structure (AMD
@@ -12,9 +12,10 @@
 //!   cheaper than faer's LU on these matrices (docs/benchmark.md). When that meets a zero pivot inside a
 //!   supernode, or a solution's backward error stays above [`BACKWARD_ERROR_LIMIT`] after refinement
 //!   ([`LuSolver::solve_in_place`]), faer's LU with partial pivoting (supernodal, COLAMD ordering, the
-//!   row/column structure planned on `AᵀA`) factorises that matrix. A matrix that is symmetric but not positive definite (Cholesky meets a non-positive pivot) is
-//!   factorised by LU, and so are all later ones (the tangent of a softening model rarely returns to
-//!   definiteness). Each analysis is done on the first matrix that needs it and kept.
+//!   row/column structure planned on `AᵀA`) factorises that matrix. A matrix that is symmetric but not
+//!   positive definite (Cholesky meets a non-positive pivot) is factorised by LU, and so are all later ones
+//!   (the tangent of a softening model rarely returns to definiteness). Each analysis is done on the first
+//!   matrix that needs it and kept.
 //!
 //! [`Method::Lu`] forces faer's LU (the reference, and for measurements). Right-hand sides are
 //! column-major blocks, solved in place. Systems below [`PARALLEL_FACTORISATION_MIN_EQUATIONS`] are
@@ -410,8 +411,8 @@ impl LuSolver {
         self.cholesky_failed = fallback;
     }
 
-    /// Number of matrices the multifrontal LU refused (a pivot too small inside its supernode), which faer's
-    /// LU factorised instead.
+    /// Number of matrices the multifrontal LU refused (a zero pivot inside a supernode, or a solution whose
+    /// backward error stayed above [`BACKWARD_ERROR_LIMIT`]), which faer's LU factorised instead.
     pub fn frontal_refusals(&self) -> usize {
         self.frontal_refusals
     }
@@ -425,11 +426,6 @@ impl LuSolver {
     /// Iterative refinement steps done on the multifrontal LU's solutions.
     pub fn refinements(&self) -> usize {
         self.refinements
-    }
-
-    /// Stored entries of the multifrontal LU's `L` and `U`, once it has been prepared.
-    pub fn frontal_factor_entries(&self) -> Option<usize> {
-        self.frontal.as_ref().map(|f| f.factor_entries())
     }
 
     /// Number of [`Self::factorize`] calls that kept the previous factorisation.
