@@ -485,6 +485,11 @@ pub struct ControlSpec {
     /// default: a rescue step is first-order accurate and its imbalance enters the energy ledger.
     #[serde(default)]
     pub rescue: bool,
+    /// Relaxation steps: when Newton's method fails at a step (8 attempts), hold the control quantity and
+    /// relax the structure to the next equilibrium by damped pseudo-time steps, the energy the damping
+    /// absorbs booked in the ledger (`solver::path::RELAX_AFTER_ATTEMPTS`). Takes precedence over `rescue`.
+    #[serde(default)]
+    pub relaxation: bool,
 }
 
 fn default_tolerance() -> f64 {
@@ -528,6 +533,7 @@ impl Default for ControlSpec {
             dissipation_threshold: None,
             energy_tolerance: default_energy_tolerance(),
             rescue: false,
+            relaxation: false,
         }
     }
 }

@@ -207,6 +207,8 @@ pub fn run(case: &Case, options: &RunOptions) -> Result<RunResult, Error> {
     summary.held_elastic_steps = outcome.held_steps;
     summary.held_elastic_points = outcome.held_points;
     summary.rescue_steps = outcome.rescue_steps.clone();
+    summary.relaxation_steps = outcome.relaxation_steps.clone();
+    summary.relaxation_dissipated_J = last.relaxation_j;
     summary.nonzeros = writer.nonzeros;
     summary.factorisations = writer.factorisations;
     summary.lu_fallbacks = writer.lu_fallbacks;
@@ -299,6 +301,8 @@ fn records_fallback(model: &Model) -> StepRecord {
         cracked_tension: 0,
         cracked_shear: 0,
         energy_imbalance_rel: 0.0,
+        relaxation_j: 0.0,
+        relaxation: false,
     }
 }
 

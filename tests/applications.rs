@@ -2,40 +2,43 @@
 //! `cases/ucs.toml` (bonded platens) remeshed by gmsh (must be on PATH) and run through `czfem::run::run`
 //! exactly as `czfem run CASE --size H` does, outputs included.
 //!
-//! Sizes: the disc at h = 3 mm, the UCS specimen at h = 4 mm (825 triangles, 1198 interfaces). The disc case
-//! takes rescue steps (`control.rescue = true`); of the sizes tried with them (3, 3.5, 4 mm) 3 mm went
-//! furthest past the peak within the 1 % energy limit (40 % of the peak at first, 31 % after the dissipation
-//! threshold of 2026-12-15, 32.9 % after the trial-branch secant update of the same day, 35.9 % with the
-//! multifrontal LU's round-off). The UCS specimen
-//! at 4 mm passes its peak with implicit steps only and is followed to 43.8 % of it. The coarse UCS paths are
-//! chaotic (docs/results_ucs.md: zig-zag bands jam): with the trial-branch update 5 mm stops at 51 % (39 %
-//! before) and 6 mm at 86 %; with `optimal_iterations = 7` 4 mm stops at 88 % and 5 mm at 84 %.
+//! Sizes: the disc at h = 3 mm, the UCS specimen at h = 4 mm (825 triangles, 1198 interfaces), both as in
+//! their case files except that the coarse UCS runs without relaxation steps (below). The disc takes
+//! relaxation steps (`control.relaxation = true`) where Newton's method cannot converge, and completes to
+//! the 20 % stop (12.8 % of the peak at its last equilibrium, 2026-12-15; with rescue steps instead it had
+//! stopped at 35.9 %). The UCS specimen at 4 mm passes its peak with implicit steps only and is followed to
+//! 43.8 % of it; with relaxation it would go on but reload, its halves wedged against the bonded platens, to
+//! 1.28 × the peak before collapsing, so the coarse UCS is run without it and the committed UCS case on its
+//! own mesh (h = 2.5 mm, about 25 s) is run too. The coarse UCS paths are chaotic (docs/results_ucs.md:
+//! zig-zag bands jam): with the trial-branch update 5 mm stops at 51 % (39 % before) and 6 mm at 86 %; with
+//! `optimal_iterations = 7` 4 mm stops at 88 % and 5 mm at 84 %.
 //!
-//! Four runs are made once, concurrently (one rayon thread each), and shared by the tests: the disc twice
-//! (determinism), the coarse UCS once, and `cases/ucs_frictionless.toml` on its own committed mesh
-//! (h = 2.5 mm, about 55 s; of the coarse sizes 3, 4, 5, 6 mm none completed when measured before the
-//! trial-branch update: 100 %, 39 %, 87 %, 32 % of the peak at their stop). Checked:
+//! Five runs are made once, concurrently (one rayon thread each), and shared by the tests: the disc twice
+//! (determinism), the coarse UCS, `cases/ucs.toml` on its committed mesh, and `cases/ucs_frictionless.toml`
+//! on its own committed mesh (h = 2.5 mm, about 55 s; of the coarse sizes 3, 4, 5, 6 mm none completed when
+//! measured before the trial-branch update: 100 %, 39 %, 87 %, 32 % of the peak at their stop). Checked:
 //!
 //! - Brazilian: the run completes, the load traced down to 20 % of the peak; 2P/(πDt) within 0.7–1.3 σt0;
 //!   the first fully cracked interfaces lie in the central third of the loaded diameter (|y| < D/6) and
 //!   near it (|x| < D/10); at the end a connected set of fully cracked interfaces (linked through shared
 //!   mesh nodes) runs from y ≥ +0.75 R to y ≤ −0.75 R, its part within |y| ≤ R/2 inside |x| < R/5; the
-//!   energy imbalance stays below 1 % at every step; the second run gives the same summary.json (timing and
-//!   memory fields aside) and the same path.csv.
+//!   energy imbalance (damping work of relaxation steps included) stays below 1 % at every step; the second
+//!   run gives the same summary.json (timing and memory fields aside) and the same path.csv.
 //! - UCS: P/(Wt) ≥ 3 × the coarse Brazilian strength; the stiffness lost to the interfaces within model.md's
 //!   compliance estimate, with the tolerance stated at the test; the effective modulus consistent with it;
 //!   the path passes the peak with implicit steps only (no rescue step) and falls below half of it, with the
 //!   energy imbalance below 1 % at every step; the run completes to 20 % of the peak; at the peak more fully
-//!   cracked interfaces are tension-dominated than shear-dominated. The frictionless UCS completes to 20 % of
-//!   the peak with implicit steps, the imbalance below 1 % at every step.
+//!   cracked interfaces are tension-dominated than shear-dominated. The committed bonded UCS completes to
+//!   20 % of the peak with relaxation steps after the peak, their damping below 10 % of the dissipation, the
+//!   imbalance below 1 % at every step. The frictionless UCS completes to 20 % of the peak with implicit
+//!   steps, the imbalance below 1 % at every step.
 //!
-//! Status (this commit; #[ignore]d with the reason, run with --ignored): four tests fail.
-//! - `brazilian_post_peak_is_traced_to_20_percent_of_the_peak`: the disc stops at step 490 with the load
-//!   at 35.9 % of the peak: a rescue step would bring the energy imbalance above 1 %.
-//! - `brazilian_main_crack_joins_the_jaws`: at that stop 5 interfaces are fully cracked, in 3 connected
-//!   sets; the longest runs from 0.37 R to 0.59 R.
-//! - `ucs_post_peak_is_traced_to_20_percent_of_the_peak`: the UCS stops at step 320 at 43.8 % of the peak
-//!   ("could not be completed by any control mode").
+//! Status (this commit; #[ignore]d with the reason, run with --ignored): three tests fail.
+//! - `brazilian_main_crack_joins_the_jaws`: at the 20 % stop 10 interfaces are fully cracked, in 2
+//!   connected sets; the longest runs from −0.07 R to 0.91 R: the crack reaches the top jaw, and the lower
+//!   half of the diameter has softened along the same line but is not fully cracked.
+//! - `ucs_post_peak_is_traced_to_20_percent_of_the_peak`: the coarse UCS (without relaxation) stops at step
+//!   320 at 43.8 % of the peak ("could not be completed by any control mode").
 //! - `ucs_tension_cracks_dominate_before_the_peak`: no interface is fully cracked at the peak (0 against 0);
 //!   of the softening ones 2 are tension- and 18 shear-dominated.
 
@@ -72,13 +75,19 @@ struct Runs {
     ucs: Coarse,
     /// `cases/ucs_frictionless.toml` on its committed mesh (h = 2.5 mm): no coarse size completes.
     ucs_frictionless: Coarse,
+    /// `cases/ucs.toml` as committed (h = 2.5 mm, relaxation steps).
+    ucs_default: Coarse,
 }
 
 /// Runs `case_file` at `size` (its own mesh for `None`) into `CARGO_TARGET_TMPDIR/applications/<tag>` on a
 /// one-thread rayon pool.
-fn coarse_run(case_file: &str, size: Option<f64>, tag: &str) -> Coarse {
-    let case = Case::load(&common::root().join(case_file))
+/// `relaxation`: `control.relaxation` set to it, else as in the case file.
+fn coarse_run(case_file: &str, size: Option<f64>, tag: &str, relaxation: Option<bool>) -> Coarse {
+    let mut case = Case::load(&common::root().join(case_file))
         .unwrap_or_else(|e| panic!("{case_file} does not load: {e}"));
+    if let Some(on) = relaxation {
+        case.control.relaxation = on;
+    }
     let started = Instant::now();
     let result = common::run_quiet(&case, size, "applications", tag);
     let wall_s = started.elapsed().as_secs_f64();
@@ -104,10 +113,21 @@ fn runs() -> &'static Runs {
         }
         std::thread::scope(|s| {
             let disc = Some(BRAZILIAN_SIZE);
-            let f = s.spawn(|| coarse_run("cases/ucs_frictionless.toml", None, "ucs_frictionless"));
-            let a = s.spawn(move || coarse_run("cases/brazilian.toml", disc, "brazilian"));
-            let b = s.spawn(move || coarse_run("cases/brazilian.toml", disc, "brazilian_again"));
-            let u = s.spawn(|| coarse_run("cases/ucs.toml", Some(UCS_SIZE), "ucs"));
+            let f = s.spawn(|| {
+                coarse_run(
+                    "cases/ucs_frictionless.toml",
+                    None,
+                    "ucs_frictionless",
+                    None,
+                )
+            });
+            let a = s.spawn(move || coarse_run("cases/brazilian.toml", disc, "brazilian", None));
+            let b =
+                s.spawn(move || coarse_run("cases/brazilian.toml", disc, "brazilian_again", None));
+            // without relaxation: past its stop at 43.8 % the coarse bonded specimen reloads (its halves wedge
+            // against the bonded platens) to 1.28 × its peak before collapsing, not a UCS path
+            let u = s.spawn(|| coarse_run("cases/ucs.toml", Some(UCS_SIZE), "ucs", Some(false)));
+            let d = s.spawn(|| coarse_run("cases/ucs.toml", None, "ucs_default", None));
             let join = |h: std::thread::ScopedJoinHandle<'_, Coarse>| {
                 h.join().unwrap_or_else(|_| panic!("a coarse run panicked"))
             };
@@ -116,6 +136,7 @@ fn runs() -> &'static Runs {
                 brazilian_again: join(b),
                 ucs: join(u),
                 ucs_frictionless: join(f),
+                ucs_default: join(d),
             }
         })
     })
@@ -256,7 +277,6 @@ fn crack_components(mesh: &LacedMesh, ids: &[usize]) -> Vec<Vec<usize>> {
 // Brazilian disc
 
 #[test]
-#[ignore = "known, issue 6 open: with rescue steps the coarse disc (h = 3 mm) stops at 35.9 % of the peak, before the rescue steps' energy imbalance would exceed 1 %; run with --ignored"]
 fn brazilian_post_peak_is_traced_to_20_percent_of_the_peak() {
     assert_post_peak_traced("brazilian", &runs().brazilian);
 }
@@ -331,7 +351,7 @@ fn brazilian_first_full_cracks_lie_in_the_central_third() {
 /// y ≤ −0.75 R (the crack may stop short of the jaws by their compressed wedges, h = 4 mm ≈ 0.16 R), and
 /// whose interfaces within |y| ≤ R/2 all lie within |x| < R/5: a diametral split, not edge spalling.
 #[test]
-#[ignore = "known, issue 6 open: the run stops (35.9 % of the peak) with 5 fully cracked interfaces in 3 sets, the longest from 0.37 R to 0.59 R; run with --ignored"]
+#[ignore = "known, issue 6 open: at the 20 % stop 10 interfaces are fully cracked, in 2 sets; the longest runs from -0.07 R to 0.91 R (it reaches the top jaw; the lower half of the diameter has softened, not fully cracked); run with --ignored"]
 fn brazilian_main_crack_joins_the_jaws() {
     let r = &runs().brazilian;
     let mesh = &r.result.model.mesh;
@@ -582,9 +602,31 @@ fn ucs_passes_its_peak_with_implicit_steps_to_half_of_it() {
 }
 
 #[test]
-#[ignore = "known, issue 6 open: the coarse UCS (h = 4 mm) stops at 43.8 % of the peak; the default one (h = 2.5 mm) reloads from 21 % and stops at 22 %; run with --ignored"]
+#[ignore = "known, issue 6 open: the coarse UCS (h = 4 mm, relaxation off) stops at 43.8 % of the peak; with relaxation it reloads to 1.28 x its peak before collapsing; the committed mesh completes (ucs_default_mesh_is_traced_to_20_percent_with_relaxation); run with --ignored"]
 fn ucs_post_peak_is_traced_to_20_percent_of_the_peak() {
     assert_post_peak_traced("ucs", &runs().ucs);
+}
+
+/// The bonded UCS as committed (h = 2.5 mm, relaxation steps) is traced to the 20 % stop: the relaxation
+/// steps come after the peak, their damping takes a minor part of the energy (< 10 % of the cracks'
+/// dissipation; 3 % measured), and the ledger closes to 1 % at every step.
+#[test]
+fn ucs_default_mesh_is_traced_to_20_percent_with_relaxation() {
+    let r = &runs().ucs_default;
+    assert_post_peak_traced("ucs_default", r);
+    let s = &r.result.summary;
+    let (worst, at) = common::largest_energy_imbalance(&r.result.outcome.records);
+    eprintln!(
+        "ucs_default: UCS {:.3} MPa, {} relaxation steps (first {:?}), damping {:.3e} J of {:.3e} J dissipated,          largest |imbalance| {worst:.3e} at step {at}",
+        s.ucs_Pa.unwrap_or(f64::NAN) / 1e6,
+        s.relaxation_steps.len(),
+        s.relaxation_steps.first(),
+        s.relaxation_dissipated_J,
+        s.dissipated_J
+    );
+    assert!(s.relaxation_steps.iter().all(|&k| k > s.peak_step));
+    assert!(s.relaxation_dissipated_J < 0.1 * s.dissipated_J);
+    assert!(worst < 0.01, "energy imbalance {worst:.3e} at step {at}");
 }
 
 /// The frictionless UCS on its default mesh is traced to the 20 % stop with implicit steps only, the energy

@@ -39,6 +39,9 @@ const LEDGER_REL: f64 = 0.01;
 const LEDGER_FLOOR: f64 = 1e-9;
 /// Peak reached by load or displacement control before they stop, relative to the analytic peak.
 const STOP_PEAK_TOL: f64 = 0.02;
+/// Energy the damping of relaxation steps absorbs in the bar's snap against `W − S − GfI A` (relative; it
+/// inherits the crack dissipation's integration error, 5e-3 of GfI A ≈ 1.6e-3 of the damped energy).
+const RELAX_ENERGY_TOL: f64 = 5e-3;
 
 // ------------------------------------------------------------------------------------------------------------
 // Cases and runs
@@ -185,7 +188,7 @@ fn report(r: &Run) {
         .records
         .iter()
         .map(|x| {
-            (x.external_work_j - x.stored_j - x.dissipated_j).abs()
+            (x.external_work_j - x.stored_j - x.dissipated_j - x.relaxation_j).abs()
                 / x.external_work_j.abs().max(1e-300)
         })
         .skip(1)
@@ -252,12 +255,13 @@ fn assert_records_intact(r: &Run) {
     assert_eq!(sum, r.outcome.newton_iterations, "{tag}: iteration count");
 }
 
-/// Ledger at every record: `|W − S − D| ≤ LEDGER_REL |W| + LEDGER_FLOOR`. Returns the largest `|W − S − D|/W`.
+/// Ledger at every record: `|W − S − D − R| ≤ LEDGER_REL |W| + LEDGER_FLOOR` (R: the damping work of
+/// relaxation steps, 0 without). Returns the largest `|W − S − D − R|/W`.
 fn assert_ledger(r: &Run) -> f64 {
     let mut worst: f64 = 0.0;
     for x in &r.outcome.records {
         let w = x.external_work_j;
-        let imbalance = (w - x.stored_j - x.dissipated_j).abs();
+        let imbalance = (w - x.stored_j - x.dissipated_j - x.relaxation_j).abs();
         assert!(
             imbalance <= LEDGER_REL * w.abs() + LEDGER_FLOOR,
             "{}: step {}: W = {w:.6e} J, stored {:.6e} J, dissipated {:.6e} J: |W − S − D| = {imbalance:.3e} J \
@@ -524,6 +528,101 @@ fn load_and_displacement_control_stop_cleanly_at_the_limit_point() {
     }
 
     // Displacement control passes the peak of the bar without snap-back (the stop above is the snap-back's).
+    displacement_control_passes_the_bar_without_snap_back();
+}
+
+/// Relaxation steps (`control.relaxation`) pass the snap-back that stops displacement control: from the
+/// peak the bar snaps at the held end displacement to full separation. Closed form of the snap: nothing
+/// moves the end, so the work `W` done up to the held displacement goes into the crack, `GfI A`, and the
+/// rest is the energy the damping absorbs, `R = W − S_end − GfI A` (S_end = 0 at separation).
+#[test]
+fn relaxation_passes_the_snap_back_under_displacement_control() {
+    let edits = [
+        ("mode = \"auto\"", "mode = \"displacement\""),
+        (
+            "monitor = \"opening\"\n",
+            "monitor = \"opening\"\nrelaxation = true\n",
+        ),
+    ];
+    let c = case("bar_snapback.toml", &edits);
+    let r = run("bar_snapback, displacement + relaxation", &c);
+    let plain = run(
+        "bar_snapback, displacement",
+        &case("bar_snapback.toml", &edits[..1]),
+    );
+    let bar = analytic_bar(&c, &r.model);
+    let (o, tag) = (&r.outcome, &r.tag);
+    assert!(o.completed, "{tag}: status `{}`", o.status);
+    assert_records_intact(&r);
+    let ledger = assert_ledger(&r);
+    // nothing changes before relaxation is needed: the steps up to the peak are the plain run's
+    let first = o.relaxation_steps[0];
+    assert_eq!(
+        first,
+        plain.outcome.records.len(),
+        "{tag}: relaxation starts where displacement control stopped"
+    );
+    assert_same_steps(&r, &plain, 0..first);
+    let relaxed = &o.records[first..];
+    assert!(
+        relaxed.iter().all(|x| x.control_mode == "relaxation"),
+        "{tag}: the run ends with the relaxation"
+    );
+    assert_eq!(
+        o.relaxation_steps,
+        (first..o.records.len()).collect::<Vec<_>>()
+    );
+    // the first relaxation step advances the end, the others hold it
+    let held = relaxed[0].platen_disp_m;
+    assert!(
+        held > o.records[first - 1].platen_disp_m,
+        "{tag}: no advance"
+    );
+    for x in &relaxed[1..] {
+        assert!(
+            (x.platen_disp_m - held).abs() <= 1e-12 * held,
+            "{tag}: step {}: end moved from {held:e} m to {:e} m while held",
+            x.step,
+            x.platen_disp_m
+        );
+    }
+    // the bar snaps to full separation: no load, the crack's energy dissipated, the rest damped
+    let (_, f_peak) = bar.peak();
+    let end = o.records.last().unwrap();
+    assert!(
+        end.load_n <= 0.01 * f_peak,
+        "{tag}: final load {} N",
+        end.load_n
+    );
+    let gf_a = bar.dissipated_energy();
+    let d_err = (end.dissipated_j - gf_a) / gf_a;
+    assert!(
+        d_err.abs() <= GF_TOL,
+        "{tag}: D = {} J vs GfI A = {gf_a} J",
+        end.dissipated_j
+    );
+    let r_expected = end.external_work_j - end.stored_j - gf_a;
+    let r_err = (end.relaxation_j - r_expected) / r_expected;
+    assert!(
+        r_err.abs() <= RELAX_ENERGY_TOL,
+        "{tag}: damping absorbed {} J, closed form W − S − GfI A = {r_expected} J",
+        end.relaxation_j
+    );
+    assert_eq!(
+        max_load(&o.records[..first]),
+        o.records[o.peak_step].load_n,
+        "{tag}: the peak is an equilibrium"
+    );
+    println!(
+        "[{tag}] {} relaxation steps from step {first}: end load {:.2e} of the peak, D {d_err:+.2e} of GfI A, \
+         damping {:.6e} J ({r_err:+.2e} of the closed form {r_expected:.6e} J), max ledger {ledger:.2e}",
+        relaxed.len(),
+        end.load_n / f_peak,
+        end.relaxation_j
+    );
+}
+
+fn displacement_control_passes_the_bar_without_snap_back() {
     let c = case(
         "bar_no_snapback.toml",
         &[("mode = \"auto\"", "mode = \"displacement\"")],

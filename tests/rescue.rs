@@ -15,7 +15,6 @@
 //! under another mode would pass) and then cluster at a fixed lateral expansion (docs/solver.md, known
 //! issue 3), so on this mesh they gain little.
 
-use czfem::case::Case;
 use czfem::run::RunResult;
 
 mod common;
@@ -23,14 +22,8 @@ mod common;
 const SIZE: f64 = 4e-3;
 
 fn coarse(rescue: bool) -> RunResult {
-    if let Err(e) = czfem::mesh::gmsh_version() {
-        panic!("this test needs the gmsh command on PATH: {e}");
-    }
-    let mut case =
-        Case::load(&common::root().join("cases/brazilian.toml")).expect("brazilian.toml loads");
-    case.control.rescue = rescue;
     let tag = if rescue { "rescue" } else { "no_rescue" };
-    common::run_quiet(&case, Some(SIZE), "rescue", tag)
+    common::coarse_disc(SIZE, rescue, false, "rescue", tag)
 }
 
 #[test]

@@ -29,6 +29,17 @@ pub fn final_report(r: &RunResult) -> String {
             s.rescue_steps.len()
         );
     }
+    if let (Some(first), Some(last)) = (s.relaxation_steps.first(), s.relaxation_steps.last()) {
+        let _ = writeln!(
+            t,
+            "  relaxation  {} relaxation steps, steps {first}–{last}; their damping absorbed {:.4e} J ({:.1} % of \
+             the dissipation)",
+            s.relaxation_steps.len(),
+            s.relaxation_dissipated_J,
+            100.0 * s.relaxation_dissipated_J
+                / (s.dissipated_J + s.relaxation_dissipated_J).max(f64::MIN_POSITIVE)
+        );
+    }
     let _ = writeln!(
         t,
         "  peak load   {:.6e} N at step {}",

@@ -269,6 +269,9 @@ impl<'m> RunWriter<'m> {
                 .collect(),
             Style::LineMarkers,
         ));
+        spec.series.extend(relaxation_markers(r, |s| {
+            (mm(s.platen_disp_m), kn(s.load_n))
+        }));
         plot::line_plot(&self.out_dir.join("load_displacement.png"), &spec)?;
         if r.iter().any(|s| s.monitor_m != 0.0) {
             let mut spec = PlotSpec::new(
@@ -281,6 +284,8 @@ impl<'m> RunWriter<'m> {
                 r.iter().map(|s| (mm(s.monitor_m), kn(s.load_n))).collect(),
                 Style::LineMarkers,
             ));
+            spec.series
+                .extend(relaxation_markers(r, |s| (mm(s.monitor_m), kn(s.load_n))));
             plot::line_plot(&self.out_dir.join("load_monitor.png"), &spec)?;
         }
         let mut energy = PlotSpec::new(
@@ -304,9 +309,21 @@ impl<'m> RunWriter<'m> {
             e(&|s| s.dissipated_j),
             Style::Line,
         ));
+        let relaxed = r.iter().any(|s| s.relaxation);
+        if relaxed {
+            energy.series.push(Series::new(
+                "damping of relaxation steps",
+                e(&|s| s.relaxation_j),
+                Style::Line,
+            ));
+        }
         energy.series.push(Series::new(
-            "stored + dissipated",
-            e(&|s| s.stored_j + s.dissipated_j),
+            if relaxed {
+                "stored + dissipated + damping"
+            } else {
+                "stored + dissipated"
+            },
+            e(&|s| s.stored_j + s.dissipated_j + s.relaxation_j),
             Style::Markers,
         ));
         plot::line_plot(&self.out_dir.join("energy.png"), &energy)?;
@@ -454,4 +471,19 @@ pub fn boundary_outline(model: &Model) -> Vec<[(f64, f64); 2]> {
         .collect();
     out.sort_by(|x, y| x.partial_cmp(y).unwrap_or(std::cmp::Ordering::Equal));
     out
+}
+
+/// Markers on the relaxation steps of a curve (damped states between two equilibria), if there are any.
+fn relaxation_markers(
+    records: &[StepRecord],
+    xy: impl Fn(&StepRecord) -> (f64, f64),
+) -> Option<Series> {
+    let points: Vec<(f64, f64)> = records.iter().filter(|s| s.relaxation).map(xy).collect();
+    (!points.is_empty()).then(|| {
+        Series::new(
+            "relaxation steps (damped, not equilibria)",
+            points,
+            Style::Markers,
+        )
+    })
 }

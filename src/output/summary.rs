@@ -43,13 +43,17 @@ pub struct Summary {
     pub frozen_secant_points: usize,
     /// Steps taken as rescue steps (IMPL-EX, `control.rescue`), in order.
     pub rescue_steps: Vec<usize>,
+    /// Relaxation steps (`control.relaxation`; damped steps at a held control value, not equilibria), in
+    /// order, and the energy their damping absorbed (J): dissipated in the snaps they pass.
+    pub relaxation_steps: Vec<usize>,
+    pub relaxation_dissipated_J: f64,
     /// Largest load of the path (N, for the case's thickness).
     pub peak_load_N: f64,
     pub peak_step: usize,
     pub dissipated_J: f64,
     pub external_work_J: f64,
     pub stored_J: f64,
-    /// Final relative energy imbalance `(W − stored − dissipated)/W`.
+    /// Final relative energy imbalance `(W − stored − dissipated − relaxation)/W`.
     pub energy_imbalance_rel: f64,
     /// Largest |imbalance| over all steps.
     pub energy_imbalance_max_rel: f64,

@@ -100,7 +100,27 @@ pub struct System<'m> {
     /// IMPL-EX: when set, every point takes its prescribed inelastic increment (m) instead of the implicit
     /// update ([`PointRule::Extrapolated`]); see [`Self::implicit_update`].
     pub extrapolation: Option<Vec<[Vector2<f64>; 2]>>,
+    /// Relaxation: when set, the iteration solves the damped equilibrium of a relaxation step
+    /// ([`Relaxation`]).
+    pub relaxation: Option<Relaxation>,
+    /// The damping matrix `C` of relaxation steps: the initial (elastic) tangent, in pattern order (N/m;
+    /// [`Self::capture_damping`]).
+    damping: Vec<f64>,
     f_scratch: Vec<f64>,
+}
+
+/// A relaxation step: pseudo-time Euler on damped equilibrium `λ f̂ + f_c − f_int(a) − γ C (a − a₀) = 0`, with
+/// `C` the elastic tangent (stiffness-proportional damping) and `γ ≥ 0` the (dimensionless) damping. The
+/// damping force `γ C (a − a₀)` is the out-of-balance force left at the end of the step; it vanishes at
+/// equilibrium. With `C` the elastic stiffness the iteration matrix `K_T + γ C` is positive definite for any
+/// `γ` of order one (softening slopes are far below the interface stiffness), and the load still reaches
+/// the control's monitor through `C` however large `γ` is (a diagonal damping would decouple them and make
+/// the bordered constraint singular).
+#[derive(Clone, Debug)]
+pub struct Relaxation {
+    pub gamma: f64,
+    /// Unknowns at the start of the step (m).
+    pub origin: Vec<f64>,
 }
 
 /// A trial (or converged) state.
@@ -153,6 +173,8 @@ impl<'m> System<'m> {
             frozen: vec![[None; 2]; model.mesh.interfaces.len()],
             frozen_secants: 0,
             extrapolation: None,
+            relaxation: None,
+            damping: Vec::new(),
             f_scratch: vec![0.0; 2 * model.nodes()],
         })
     }
@@ -227,6 +249,17 @@ impl<'m> System<'m> {
             self.assembler
                 .assemble(model, &self.u_full, &state.points, &mut self.f_full, values);
         model.dofs.gather(&self.f_full, &mut self.f_int);
+        if let Some(relax) = &self.relaxation {
+            let force = self.damping_force(&state.a);
+            self.f_int.iter_mut().zip(&force).for_each(|(f, d)| *f += d);
+            if matrix {
+                let g = relax.gamma;
+                self.values
+                    .iter_mut()
+                    .zip(&self.damping)
+                    .for_each(|(v, c)| *v += g * c);
+            }
+        }
         let (mut rr, mut ff) = (0.0, 0.0);
         for e in 0..model.dofs.n_eq {
             let ext = state.lambda * model.reference_load[e] + model.constant_load[e];
@@ -280,6 +313,31 @@ impl<'m> System<'m> {
         self.time_factor += t0.elapsed().as_secs_f64();
         let (df, dr) = self.rhs.split_at(n);
         Ok((df, dr))
+    }
+
+    /// Keeps the last assembled tangent as the damping `C` of relaxation steps: call it after assembling
+    /// the initial, elastic tangent (symmetric positive definite).
+    pub fn capture_damping(&mut self) {
+        self.damping = self.values.clone();
+    }
+
+    /// The damping force `γ C (a − a₀)` (N per equation) of the relaxation at unknowns `a`; empty without one.
+    pub fn damping_force(&self, a: &[f64]) -> Vec<f64> {
+        let Some(r) = &self.relaxation else {
+            return Vec::new();
+        };
+        let p = &self.assembler.pattern;
+        let mut y = vec![0.0; a.len()];
+        for j in 0..p.n {
+            let x = r.gamma * (a[j] - r.origin[j]);
+            if x == 0.0 {
+                continue;
+            }
+            for q in p.col_ptr[j] as usize..p.col_ptr[j + 1] as usize {
+                y[p.row_idx[q] as usize] += self.damping[q] * x;
+            }
+        }
+        y
     }
 
     /// Solves `K_T d = f̂` at `state` (the tangent response to the reference load).

@@ -14,7 +14,7 @@
 //! control when dissipation stalls or its constraint turns singular (everything softened).
 
 use super::control::{Constraint, Mode};
-use super::newton::{Converged, NewtonFailure, NewtonSettings, State, System};
+use super::newton::{Converged, NewtonFailure, NewtonSettings, Relaxation, State, System};
 use crate::case::{ControlMode, ControlSpec, StopSpec};
 use crate::cracks::{centroid_of, crack_counts, interface_midpoint, interface_mode};
 use crate::law::gbk::{gbk_elastic, gbk_yield, GbkState, Regime};
@@ -47,8 +47,12 @@ pub struct StepRecord {
     /// Cracked interfaces classified as tension (κ_n ≥ κ_s) and shear failures.
     pub cracked_tension: usize,
     pub cracked_shear: usize,
-    /// `(W − stored − dissipated) / max(W, stored + dissipated)`.
+    /// `(W − stored − dissipated − relaxation) / max(W, stored + dissipated + relaxation)`.
     pub energy_imbalance_rel: f64,
+    /// Energy absorbed by the damping of relaxation steps, cumulative (J; [`RELAX_AFTER_ATTEMPTS`]).
+    pub relaxation_j: f64,
+    /// Whether this step is a relaxation step (damped, not an equilibrium; its last one is).
+    pub relaxation: bool,
 }
 
 /// What the solver hands to the output after every converged step.
@@ -119,6 +123,8 @@ pub struct PathOutcome {
     pub held_steps: usize,
     /// Steps taken as rescue steps ([`RESCUE_AFTER_ATTEMPTS`]).
     pub rescue_steps: Vec<usize>,
+    /// Relaxation steps ([`RELAX_AFTER_ATTEMPTS`]).
+    pub relaxation_steps: Vec<usize>,
     pub mode_switches: Vec<(usize, &'static str, &'static str)>,
     /// Load platen displacement per unit λ of the initial tangent (m), along the platen direction.
     pub initial_platen_rate: Option<f64>,
@@ -193,6 +199,37 @@ pub const RESCUE_STREAK_MAX: usize = 80;
 /// its energy imbalance exceeds this multiple of the accuracy control's allowance.
 pub const RESCUE_ENERGY_FACTOR: f64 = 2.5;
 
+/// With `control.relaxation`: failed attempts at one step after which the structure is relaxed instead.
+/// Where Newton's method cannot converge under any control mode however small the increment — a
+/// bifurcation of the process zone, dozens of points switching between loading and unloading — there is
+/// no equilibrium near the committed one that the iteration can find: the structure snaps. A relaxation
+/// holds the control quantity (the failing mode's platen or monitor displacement, else the fallback's),
+/// advanced once by that mode's increment as cut back by the failures, and takes backward-Euler steps of the damped equilibrium
+/// `f_ext − f_int(a) = γ C (a − a_n)` (`newton::Relaxation`; `C` the elastic tangent, stiffness-proportional
+/// damping): the damping makes the iteration matrix `K_T + γ C` positive definite, so each step converges,
+/// and the structure moves to the next equilibrium at the held control value, as a closed-loop test snaps
+/// through. `γ` starts at [`RELAX_GAMMA_START`] and is multiplied by [`RELAX_GAMMA_EASE`] after a converged
+/// step and by [`RELAX_GAMMA_STIFFEN`] after a failed one. The relaxation ends when the damping force
+/// `γ C (a − a_n)` — the out-of-balance force of the state — falls below the loose tolerance: an
+/// equilibrium again. The work of the damping force is energy the snap releases beyond what the cracks
+/// dissipate, booked in the ledger (`relaxation_J` in path.csv, `relaxation_dissipated_J` in summary.json);
+/// the relaxation steps are `control_mode = relaxation` in path.csv and listed in summary.json
+/// (`relaxation_steps`).
+pub const RELAX_AFTER_ATTEMPTS: usize = 6;
+/// The damping `γ` of the first relaxation step.
+pub const RELAX_GAMMA_START: f64 = 1e-2;
+/// Factor on `γ` after a relaxation step that converged within `control.optimal_iterations` (less damping:
+/// longer pseudo-time steps; a slower one keeps `γ`), and after a failed one.
+pub const RELAX_GAMMA_EASE: f64 = 0.5;
+pub const RELAX_GAMMA_STIFFEN: f64 = 4.0;
+/// Largest damping: a relaxation step that fails at it stops the run.
+pub const RELAX_GAMMA_MAX: f64 = 1e6;
+/// Relaxations in a row that end where they started (load factor and dissipation unchanged to 1e-9) after
+/// which the run stops: the committed state is an equilibrium from which no step converges.
+pub const RELAX_MAX_IN_A_ROW: usize = 3;
+/// Most relaxation steps of one relaxation; beyond, the run stops (no equilibrium found at that control).
+pub const RELAX_MAX_STEPS: usize = 2000;
+
 /// Default `control.dissipation_threshold`, as a fraction of the Mode-I fracture energy `GfI L t` (J) of the
 /// median cohesive interface ([`default_dissipation_threshold`]).
 pub const DISSIPATION_THRESHOLD_FRACTION: f64 = 1e-3;
@@ -263,6 +300,8 @@ impl Schedule {
 struct Ledger {
     external_work: f64,
     dissipated: f64,
+    /// Work of the damping forces of relaxation steps (J).
+    relaxation: f64,
     u: Vec<f64>,
     f: Vec<f64>,
 }
@@ -359,6 +398,18 @@ struct Runner<'m, 'o> {
     /// Scale of the next rescue step relative to its basis (cut by the accuracy control).
     rescue_scale: f64,
     rescue_steps: Vec<usize>,
+    /// The damping `γ` of the next relaxation step while the structure is being relaxed.
+    relax_gamma: Option<f64>,
+    /// Damping force (N per equation) at the committed state: the out-of-balance left by the last
+    /// relaxation step; empty at an equilibrium.
+    relax_force: Vec<f64>,
+    /// Relaxation steps of the current relaxation.
+    relax_count: usize,
+    /// Relaxations in a row that ended where they started ([`RELAX_MAX_IN_A_ROW`]).
+    relaxations_in_a_row: usize,
+    /// Load factor and dissipated energy (J) where the current relaxation started.
+    relax_origin: (f64, f64),
+    relaxation_steps: Vec<usize>,
 }
 
 /// Runs the path-following analysis of `model`.
@@ -436,6 +487,7 @@ impl<'m, 'o> Runner<'m, 'o> {
             ledger: Ledger {
                 external_work: 0.0,
                 dissipated: 0.0,
+                relaxation: 0.0,
                 u: Vec::new(),
                 f: Vec::new(),
             },
@@ -492,6 +544,12 @@ impl<'m, 'o> Runner<'m, 'o> {
             rescue_holdoff: 0,
             rescue_streak: RESCUE_STREAK,
             rescue_steps: Vec::new(),
+            relax_gamma: None,
+            relax_force: Vec::new(),
+            relax_count: 0,
+            relaxations_in_a_row: 0,
+            relax_origin: (0.0, 0.0),
+            relaxation_steps: Vec::new(),
             rescue_basis: None,
             steps_without_progress: 0,
             last_inelastic: vec![[Vector2::zeros(); 2]; model.mesh.interfaces.len()],
@@ -556,6 +614,7 @@ impl<'m, 'o> Runner<'m, 'o> {
         let d_f = self
             .system
             .reference_response(&self.committed, &mut probe)?;
+        self.system.capture_damping();
         self.system
             .evaluate(&self.committed, &mut self.state, false)?;
         self.ledger.u = self.system.u_full.clone();
@@ -606,8 +665,11 @@ impl<'m, 'o> Runner<'m, 'o> {
 
     /// The prescribed increment of the next attempt.
     fn plan(&self) -> Plan {
-        let mode = self.mode;
-        let mut size = self.sizes.get(mode);
+        self.plan_for(self.mode, self.sizes.get(self.mode))
+    }
+
+    /// The prescribed increment of an attempt under `mode` with step size `size`.
+    fn plan_for(&self, mode: Mode, mut size: f64) -> Plan {
         let mut schedule_next = self.schedule.next;
         let target = match mode {
             Mode::Load => {
@@ -671,9 +733,36 @@ impl<'m, 'o> Runner<'m, 'o> {
                     false,
                 ));
             }
-            let rescue = std::mem::take(&mut self.rescue_next) || self.rescue_holdoff > 0;
-            let plan = match rescue.then(|| self.rescue_plan()).flatten() {
-                Some(plan) => {
+            let relaxing = self.relax_gamma;
+            let rescue = relaxing.is_none()
+                && (std::mem::take(&mut self.rescue_next) || self.rescue_holdoff > 0);
+            let rescue_plan = rescue.then(|| self.rescue_plan()).flatten();
+            let plan = match (relaxing, rescue_plan) {
+                (Some(gamma), _) => {
+                    let mode = self.relax_mode();
+                    if mode != self.mode {
+                        self.switch_to(mode, step, "to relax the structure");
+                    }
+                    // The first step advances the control by the mode's increment as cut back by the
+                    // failures (a structure relaxed from an equilibrium stays there, however unstable;
+                    // a large advance would be absorbed by the damping); the next ones hold it. The
+                    // reported step size is the damping γ.
+                    let plan = if self.relax_count == 0 {
+                        self.plan_for(mode, self.sizes.get(mode))
+                    } else {
+                        Plan {
+                            mode,
+                            target: 0.0,
+                            size: 0.0,
+                            schedule_next: self.schedule.next,
+                        }
+                    };
+                    Plan {
+                        size: gamma,
+                        ..plan
+                    }
+                }
+                (None, Some(plan)) => {
                     if plan.mode != self.mode {
                         self.switch_to(plan.mode, step, "for a rescue step");
                     }
@@ -684,11 +773,14 @@ impl<'m, 'o> Runner<'m, 'o> {
                     ));
                     plan
                 }
-                None => self.plan(),
+                (None, None) => self.plan(),
             };
             let start = self.state.clone();
             let lu_fallback = self.system.lu.lu_fallback();
-            let mut trial = self.predictor(&plan);
+            let mut trial = match relaxing {
+                Some(_) => self.state.clone(),
+                None => self.predictor(&plan),
+            };
             let constraint = match plan.mode {
                 Mode::Load => Constraint::Load {
                     target: plan.target,
@@ -705,7 +797,12 @@ impl<'m, 'o> Runner<'m, 'o> {
                     target: plan.target,
                 },
             };
-            let settings = self.newton_settings(plan.mode);
+            let mut settings = self.newton_settings(plan.mode);
+            if relaxing.is_some() {
+                // a relaxation step is no equilibrium: its damped balance needs no more accuracy than the
+                // out-of-balance that ends the relaxation
+                settings.tolerance = (self.ctl.tolerance * settings.loose_tolerance).sqrt();
+            }
             self.system.extrapolation = match &self.rescue_basis {
                 Some((du, _)) if rescue => {
                     let r = self.rescue_scale;
@@ -717,9 +814,15 @@ impl<'m, 'o> Runner<'m, 'o> {
                 // the elastic-rule tangent is symmetric positive definite: Cholesky, even after LU took over
                 self.system.lu.set_lu_fallback(false);
             }
+            self.system.relaxation = relaxing.map(|gamma| Relaxation {
+                gamma,
+                origin: start.a.clone(),
+            });
             let mut result =
                 self.system
                     .iterate(&self.committed, &start, &mut trial, &constraint, &settings);
+            let damping_force = self.system.damping_force(&trial.a);
+            self.system.relaxation = None;
             if rescue {
                 self.system.lu.set_lu_fallback(lu_fallback);
             }
@@ -759,6 +862,11 @@ impl<'m, 'o> Runner<'m, 'o> {
                         accuracy_retries += 1;
                         self.accuracy_rejections += 1;
                         let factor = (0.9 * (allowed / error.abs()).sqrt()).clamp(0.1, 0.7);
+                        if let Some(gamma) = relaxing {
+                            // a smaller relaxation step: more damping
+                            self.relax_gamma = Some(gamma / factor);
+                            continue;
+                        }
                         if rescue {
                             self.observer.message(&format!(
                                 "step {step}: rescue step's energy imbalance {error:.3e} J exceeds \
@@ -801,7 +909,15 @@ impl<'m, 'o> Runner<'m, 'o> {
                     step_cuts = 0;
                     failures_in_mode = 0;
                     self.schedule.next = plan.schedule_next;
+                    let damping_work = match relaxing {
+                        Some(_) => self.damping_work(&damping_force, &start.a, &trial.a),
+                        None => 0.0,
+                    };
                     self.commit(trial, &start, dw, rescue.then_some(plan.target));
+                    self.ledger.external_work += damping_work;
+                    self.ledger.relaxation += damping_work;
+                    let relaxed =
+                        relaxing.is_some() && self.relax_done(damping_force, step, iterations);
                     self.newton_iterations += iterations;
                     if loose {
                         self.loose_steps += 1;
@@ -816,7 +932,8 @@ impl<'m, 'o> Runner<'m, 'o> {
                         self.rescue_scale = 1.0;
                         self.sizes
                             .scale(plan.mode, plan.size / self.sizes.get(plan.mode));
-                    } else {
+                    } else if relaxing.is_none() {
+                        self.relaxations_in_a_row = 0;
                         self.rescue_streak = RESCUE_STREAK;
                         if self.steps_without_progress >= RESCUE_AFTER_CREEP
                             && self.rescue_plan().is_some()
@@ -827,10 +944,35 @@ impl<'m, 'o> Runner<'m, 'o> {
                             self.rescue_next = true;
                         }
                     }
-                    let rec = self.record(step, iterations, plan.size);
-                    let is_peak = rec.load_n > self.peak_load;
+                    let mut rec = self.record(step, iterations, plan.size);
+                    if relaxing.is_some() {
+                        rec.relaxation = true;
+                        rec.control_mode = "relaxation";
+                    }
+                    let is_peak = rec.load_n > self.peak_load && relaxing.is_none();
                     let step_dissipation = dd;
                     self.emit(rec, is_peak)?;
+                    if relaxing.is_some() {
+                        if !relaxed {
+                            if self.relax_count >= RELAX_MAX_STEPS {
+                                return Ok((
+                                    format!(
+                                        "stopped: {RELAX_MAX_STEPS} relaxation steps from step {} found no \
+                                         equilibrium at the held control value (load {:.6e} N)",
+                                        step + 1 - RELAX_MAX_STEPS,
+                                        self.last_load()
+                                    ),
+                                    false,
+                                ));
+                            }
+                            continue;
+                        }
+                        if let Some(reason) = self.stop_reason() {
+                            self.observer.message(&reason);
+                            return Ok(("completed".into(), true));
+                        }
+                        continue;
+                    }
                     // Next size: iteration rule, and no faster growth than the accuracy allows.
                     let mut factor = 0.5f64
                         .powf((iterations as f64 - self.ctl.optimal_iterations as f64) / 4.0)
@@ -864,11 +1006,62 @@ impl<'m, 'o> Runner<'m, 'o> {
                     step_cuts += 1;
                     failures_in_mode += 1;
                     accuracy_retries = 0;
+                    if let Some(gamma) = relaxing {
+                        let gamma = RELAX_GAMMA_STIFFEN * gamma;
+                        self.observer.message(&format!(
+                            "step {step}: relaxation step failed ({failure}); damping raised to {gamma:.3e}"
+                        ));
+                        if gamma > RELAX_GAMMA_MAX {
+                            return Ok((
+                                format!(
+                                    "stopped: step {step}: a relaxation step failed with the largest damping \
+                                     ({RELAX_GAMMA_MAX:.0e}) at λ = {:.6e} (load {:.6e} N): {failure}",
+                                    self.state.lambda,
+                                    self.last_load()
+                                ),
+                                false,
+                            ));
+                        }
+                        self.relax_gamma = Some(gamma);
+                        continue;
+                    }
                     self.observer.message(&format!(
                         "step {step}: {} control, increment {:.3e} failed ({failure}); cutting",
                         plan.mode.name(),
                         plan.size
                     ));
+                    let after_relaxation = self.relaxation_steps.last() == Some(&(step - 1));
+                    let relax_after = if after_relaxation {
+                        1
+                    } else {
+                        RELAX_AFTER_ATTEMPTS
+                    };
+                    if self.ctl.relaxation
+                        && attempts >= relax_after
+                        && self.relax_mode() != Mode::Load
+                    {
+                        if self.relaxations_in_a_row >= RELAX_MAX_IN_A_ROW {
+                            return Ok((
+                                format!(
+                                    "stopped: step {step}: {RELAX_MAX_IN_A_ROW} relaxations in a row ended where they \
+                                     started (an equilibrium no step beyond converges from) at λ = {:.6e} \
+                                     (load {:.6e} N); last failure: {failure}",
+                                    self.state.lambda,
+                                    self.last_load()
+                                ),
+                                false,
+                            ));
+                        }
+                        self.observer.message(&format!(
+                            "step {step}: relaxing the structure at the held {} value",
+                            self.relax_mode().name()
+                        ));
+                        self.relax_gamma = Some(RELAX_GAMMA_START);
+                        self.relax_count = 0;
+                        self.relax_origin = (self.state.lambda, self.ledger.dissipated);
+                        attempts = 0;
+                        continue;
+                    }
                     if rescue {
                         let last_load = self.last_load();
                         return Ok((
@@ -973,7 +1166,7 @@ impl<'m, 'o> Runner<'m, 'o> {
     /// quantity of the last step that made progress; its point increments are prescribed (IMPL-EX). `None`
     /// when there is nothing to extrapolate (no inelastic step has made progress yet).
     fn rescue_plan(&self) -> Option<Plan> {
-        if !self.ctl.rescue {
+        if !self.ctl.rescue || self.ctl.relaxation {
             return None;
         }
         let mode = self.fallback();
@@ -1058,6 +1251,67 @@ impl<'m, 'o> Runner<'m, 'o> {
         }
     }
 
+    /// Work (J) of the damping force over the relaxation step from unknowns `start` to `end`,
+    /// by the trapezoid rule between the damping force left by the previous relaxation step and
+    /// `force`, this step's.
+    fn damping_work(&self, force: &[f64], start: &[f64], end: &[f64]) -> f64 {
+        (0..start.len())
+            .map(|e| {
+                let before = self.relax_force.get(e).copied().unwrap_or(0.0);
+                0.5 * (before + force[e]) * (end[e] - start[e])
+            })
+            .sum()
+    }
+
+    /// After a committed relaxation step with damping force `force`: whether the structure is in
+    /// equilibrium again (the out-of-balance force below the loose tolerance), which ends the relaxation;
+    /// else the damping is eased ([`RELAX_GAMMA_EASE`]) for the next step if this one took at most
+    /// `optimal_iterations`.
+    fn relax_done(&mut self, force: Vec<f64>, step: usize, iterations: usize) -> bool {
+        self.relaxation_steps.push(step);
+        self.relax_count += 1;
+
+        let settings = self.newton_settings(self.mode);
+        let scale = (self.state.lambda.abs() * self.f_ref_norm).max(settings.force_floor);
+        let out = norm(&force) / scale.max(f64::MIN_POSITIVE);
+        if out <= self.ctl.loose_tolerance {
+            let (lambda, dissipated) = self.relax_origin;
+            let moved = (self.state.lambda - lambda).abs() > 1e-9 * lambda.abs()
+                || self.ledger.dissipated - dissipated > 1e-9 * dissipated.abs();
+            self.relaxations_in_a_row = if moved {
+                0
+            } else {
+                self.relaxations_in_a_row + 1
+            };
+            self.observer.message(&format!(
+                "step {step}: relaxed to equilibrium after {} relaxation steps (out-of-balance {out:.2e})",
+                self.relax_count
+            ));
+            self.relax_gamma = None;
+            self.relax_force.clear();
+            self.relax_count = 0;
+            // the relaxation's increment is no predictor for the next step
+            self.last_increment = None;
+            true
+        } else {
+            if iterations <= self.ctl.optimal_iterations {
+                self.relax_gamma = self.relax_gamma.map(|g| RELAX_GAMMA_EASE * g);
+            }
+            self.relax_force = force;
+            false
+        }
+    }
+
+    /// The control a relaxation holds: the failing mode's quantity when it is a displacement (the platen or
+    /// the monitor), else the fallback's (dissipation cannot be held, load control would let the structure
+    /// fail completely).
+    fn relax_mode(&self) -> Mode {
+        match self.mode {
+            Mode::Displacement | Mode::Indirect => self.mode,
+            Mode::Load | Mode::Dissipation => self.fallback(),
+        }
+    }
+
     /// The load of the last converged step (N), 0 before the first.
     fn last_load(&self) -> f64 {
         self.records.last().map_or(0.0, |r| r.load_n)
@@ -1097,7 +1351,9 @@ impl<'m, 'o> Runner<'m, 'o> {
             softening_interfaces: soft,
             cracked_tension: ct,
             cracked_shear: cs,
-            energy_imbalance_rel: relative_imbalance(w, stored, d),
+            energy_imbalance_rel: relative_imbalance(w, stored, d + self.ledger.relaxation),
+            relaxation_j: self.ledger.relaxation,
+            relaxation: false,
         }
     }
 
@@ -1330,6 +1586,7 @@ impl<'m, 'o> Runner<'m, 'o> {
             held_points: self.held_points,
             held_steps: self.held_steps,
             rescue_steps: self.rescue_steps,
+            relaxation_steps: self.relaxation_steps,
             mode_switches: self.mode_switches,
             initial_platen_rate: self.platen_rate,
             initial_monitor_rate: self.monitor_rate,

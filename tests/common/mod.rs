@@ -375,3 +375,21 @@ pub fn largest_energy_imbalance(records: &[StepRecord]) -> (f64, usize) {
         .map(|rec| (rec.energy_imbalance_rel.abs(), rec.step))
         .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a })
 }
+
+/// `cases/brazilian.toml` remeshed by gmsh (which must be on PATH; the test fails otherwise) at `size` (m),
+/// with `control.rescue` and `control.relaxation` as given, run by [`run_quiet`] into `group/tag`.
+pub fn coarse_disc(
+    size: f64,
+    rescue: bool,
+    relaxation: bool,
+    group: &str,
+    tag: &str,
+) -> czfem::run::RunResult {
+    if let Err(e) = czfem::mesh::gmsh_version() {
+        panic!("this test needs the gmsh command on PATH: {e}");
+    }
+    let mut case = Case::load(&root().join("cases/brazilian.toml")).expect("brazilian.toml loads");
+    case.control.rescue = rescue;
+    case.control.relaxation = relaxation;
+    run_quiet(&case, Some(size), group, tag)
+}

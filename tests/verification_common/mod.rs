@@ -452,6 +452,8 @@ pub fn run_stepped(text: &str, mesh: &Mesh, loading: &Loading) -> FeRun {
                 cracked_tension: 0,
                 cracked_shear: 0,
                 energy_imbalance_rel: (work - stored - dissipated) / denom,
+                relaxation_j: 0.0,
+                relaxation: false,
             },
             points: state.points.iter().flatten().copied().collect(),
             block_force: f,
