@@ -12,9 +12,58 @@
 //! Measured with the solver before the fix and this case: stopped at step 206, 2835 N, "could not be
 //! completed by any control mode". Units: N, J.
 
+//!
+//! `default_disc_completes_to_the_20_percent_stop` runs the case exactly as committed (the README's main
+//! command, about two minutes; the two tests run side by side): it completes below 20 % of the peak, the
+//! implicit path reaching below 40 % of the peak before the first relaxation step (34.6 % measured on
+//! 2026-12-15), the relaxation steps' damping below 10 % of the cracks' dissipation (3.2 % measured), the
+//! ledger closed to 1 % at every step (6.4e-3 measured) and the strength 1.94 MPa ± 0.01.
+
 use czfem::case::Case;
 
 mod common;
+
+#[test]
+fn default_disc_completes_to_the_20_percent_stop() {
+    let case =
+        Case::load(&common::root().join("cases/brazilian.toml")).expect("brazilian.toml loads");
+    let r = common::run_quiet(&case, None, "brazilian_default", "as_committed");
+    let s = &r.summary;
+    let records = &r.outcome.records;
+    let last = records.last().expect("records");
+    let first = *s
+        .relaxation_steps
+        .first()
+        .expect("the default disc snaps: relaxation steps expected");
+    let before = records[first - 1].load_n / s.peak_load_N;
+    let (worst, at) = common::largest_energy_imbalance(records);
+    eprintln!(
+        "default disc as committed: {} steps, {} relaxation steps from step {first} ({:.1} % of the peak), \
+         last load {:.1} % of the peak, damping {:.3e} J of {:.3e} J dissipated, largest |imbalance| \
+         {worst:.2e} at step {at}, {:.0} s, status `{}`",
+        s.steps,
+        s.relaxation_steps.len(),
+        100.0 * before,
+        100.0 * last.load_n / s.peak_load_N,
+        s.relaxation_dissipated_J,
+        s.dissipated_J,
+        s.wall_s,
+        s.status
+    );
+    assert_eq!(s.status, "completed");
+    assert!(last.load_n < 0.2 * s.peak_load_N);
+    assert!(
+        first > s.peak_step && before < 0.4,
+        "relaxation from {before:.3} of the peak"
+    );
+    assert!(s.relaxation_dissipated_J < 0.1 * s.dissipated_J);
+    assert!(worst < 0.01, "energy imbalance {worst:.3e} at step {at}");
+    let strength = s.brazilian_strength_Pa.expect("brazilian strength");
+    assert!(
+        (strength - 1.94e6).abs() < 0.01e6,
+        "2P/(πDt) = {strength:.4e} Pa"
+    );
+}
 
 #[test]
 fn default_disc_is_followed_implicitly_below_65_percent_of_the_peak() {

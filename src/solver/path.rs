@@ -204,8 +204,8 @@ pub const RESCUE_ENERGY_FACTOR: f64 = 2.5;
 /// bifurcation of the process zone, dozens of points switching between loading and unloading — there is
 /// no equilibrium near the committed one that the iteration can find: the structure snaps. A relaxation
 /// holds the control quantity (the failing mode's platen or monitor displacement, else the fallback's),
-/// advanced once by that mode's increment as cut back by the failures, and takes backward-Euler steps of the damped equilibrium
-/// `f_ext − f_int(a) = γ C (a − a_n)` (`newton::Relaxation`; `C` the elastic tangent, stiffness-proportional
+/// advanced once by that mode's increment as cut back by the failures, and takes backward-Euler steps of
+/// the damped equilibrium `f_ext − f_int(a) = γ C (a − a_n)` (`newton::Relaxation`; `C` the elastic tangent, stiffness-proportional
 /// damping): the damping makes the iteration matrix `K_T + γ C` positive definite, so each step converges,
 /// and the structure moves to the next equilibrium at the held control value, as a closed-loop test snaps
 /// through. `γ` starts at [`RELAX_GAMMA_START`] and is multiplied by [`RELAX_GAMMA_EASE`] after a converged
