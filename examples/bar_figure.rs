@@ -1,6 +1,7 @@
 //! The bar with one cohesive crack through its snap-back: runs `cases/bar_snapback.toml` and
 //! `cases/bar_no_snapback.toml` in `auto` mode (to full separation) and the snap-back bar under load and
-//! displacement control (they stop at the peak), draws the computed points over the closed form of
+//! displacement control (they stop at the peak) and under displacement control with relaxation steps
+//! (it snaps at the held end displacement to full separation), draws the computed points over the closed form of
 //! `czfem::analytical::bar` into `docs/figures/bar_snapback.png`, and prints the markdown table of steps and
 //! Newton iterations of docs/solver.md (the bar cases and `cases/multi_crack.toml`).
 //!
@@ -83,7 +84,10 @@ fn row(r: &Run) -> String {
         .records
         .iter()
         .skip(1)
-        .map(|x| (x.external_work_j - x.stored_j - x.dissipated_j).abs() / x.external_work_j.abs())
+        .map(|x| {
+            (x.external_work_j - x.stored_j - x.dissipated_j - x.relaxation_j).abs()
+                / x.external_work_j.abs()
+        })
         .fold(0.0, f64::max);
     let switches: Vec<String> = o
         .mode_switches
@@ -141,6 +145,18 @@ fn main() -> Result<()> {
     }
     let c = load(
         &root,
+        "bar_snapback.toml",
+        &[
+            ("mode = \"auto\"", "mode = \"displacement\""),
+            (
+                "monitor = \"opening\"\n",
+                "monitor = \"opening\"\nrelaxation = true\n",
+            ),
+        ],
+    )?;
+    let relaxed = run("bar_snapback, displacement + relaxation", &c)?;
+    let c = load(
+        &root,
         "bar_no_snapback.toml",
         &[("mode = \"auto\"", "mode = \"displacement\"")],
     )?;
@@ -157,6 +173,7 @@ fn main() -> Result<()> {
     let red = RGBColor(214, 39, 40);
     let green = RGBColor(44, 160, 44);
     let black = RGBColor(0, 0, 0);
+    let purple = RGBColor(148, 103, 189);
     let mut spec = PlotSpec::new(
         "Bar with one cohesive crack (linear softening): closed form and czfem",
         "end displacement u (µm)",
@@ -203,6 +220,19 @@ fn main() -> Result<()> {
             Style::Markers,
         )
         .with_color(black),
+        Series::new(
+            "displacement control + relaxation: snaps at the held u (damped, not equilibria)",
+            scaled(
+                relaxed
+                    .outcome
+                    .records
+                    .iter()
+                    .filter(|x| x.relaxation)
+                    .map(|x| (x.platen_disp_m, x.load_n)),
+            ),
+            Style::Markers,
+        )
+        .with_color(purple),
     ];
     spec.legend = LegendPosition::UpperRight;
     spec.x_range = Some((0.0, 210.0));
@@ -240,6 +270,7 @@ fn main() -> Result<()> {
         &nosnap,
         &stops[0],
         &stops[1],
+        &relaxed,
         &nosnap_disp,
         &multi,
     ] {
