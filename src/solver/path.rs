@@ -258,7 +258,7 @@ pub fn default_dissipation_threshold(model: &Model) -> Option<f64> {
     Some(DISSIPATION_THRESHOLD_FRACTION * *median)
 }
 
-/// Window of the stall stop rule ([`Runner::stalled`]).
+/// Window of the stall stop rule (`Runner::stalled`).
 pub const STALL_STEPS: usize = 50;
 
 /// Targets of the controlled quantity visited in order (cyclic loading).

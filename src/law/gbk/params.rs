@@ -55,7 +55,7 @@ pub struct GbkParams {
 /// Smallest stiffnesses `(kn_min, ks_min)` (Pa/m) allowed by the local snap-back guard of model.md:
 /// `kn ≥ 1.15 s σt0²/(2GfI)`, `ks ≥ 1.15 s c0²/(2GfII)`; when the tension cap can act (`c0 < μσt0` or
 /// `GfII/c0 < GfI/σt0`) the effective tensile strength `c/μ` softens with slope up to `s c0²/(2μGfII)`, so
-/// `kn` must also exceed 1.15 times that [ours].
+/// `kn` must also exceed 1.15 times that (ours).
 pub fn minimum_stiffness(spec: &CohesiveSpec) -> (f64, f64) {
     let g = guard(
         spec.sigma_t0,

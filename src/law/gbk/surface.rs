@@ -69,12 +69,12 @@ pub(crate) struct Gamma {
 }
 
 impl GbkParams {
-    /// σt(κ) (Pa), with the end of the curve rounded (see [`TENSION_END_ROUNDING`]).
+    /// σt(κ) (Pa), with the end of the curve rounded (see `TENSION_END_ROUNDING`).
     pub fn tensile_strength(&self, kappa: f64) -> f64 {
         self.tension(kappa).0
     }
 
-    /// σt(κ) and its right-sided slope. The last [`TENSION_END_ROUNDING`] fraction of a softening curve
+    /// σt(κ) and its right-sided slope. The last `TENSION_END_ROUNDING` fraction of a softening curve
     /// with a finite end is replaced by the quadratic that leaves it with the same value and slope and
     /// reaches 0 with zero slope (it ends that fraction later): the shear strength of an open crack at σ = 0,
     /// `τ0 ∝ √σt_e`, then decays with a finite slope instead of an infinite one, which would give the σ = 0
