@@ -1153,3 +1153,53 @@ fn default_dissipation_threshold_is_a_thousandth_of_the_median_interface_fractur
     let elastic_model = czfem::run::prepare(&elastic, None, None).expect("elastic disc prepares");
     assert_eq!(default_dissipation_threshold(&elastic_model), None);
 }
+
+/// Known issue 2 of docs/solver.md: the block with 10 % and 20 % strength scatter (seed 7) stops without
+/// relaxation steps (the stall rule after shrinking loose steps, "could not be completed by any control
+/// mode"). With `relaxation = true` it snaps at the held platen displacement (the block has no monitor) and
+/// completes to 5 % of the peak, the damping taking a minor part of the energy (4–5 % measured; limit 10 %)
+/// and the ledger, damping included, closed to 1 % at every record.
+#[test]
+fn relaxation_completes_the_multi_crack_variants_that_stop_without_it() {
+    for cov in ["0.1", "0.2"] {
+        let scatter = format!("heterogeneity = {{ cov = {cov}, seed = 7 }}");
+        let line = "heterogeneity = { cov = 0.3, seed = 4 }";
+        let plain = run(
+            &format!("multi_crack, cov {cov}"),
+            &case("multi_crack.toml", &[(line, &scatter)]),
+        );
+        assert!(
+            !plain.outcome.completed,
+            "multi_crack, cov {cov}: completes without relaxation: known issue 2 is gone, update the docs"
+        );
+        let edits = [
+            (line, scatter.as_str()),
+            ("[control]\n", "[control]\nrelaxation = true\n"),
+        ];
+        let c = case("multi_crack.toml", &edits);
+        let r = run(&format!("multi_crack, cov {cov}, relaxation"), &c);
+        let (o, tag) = (&r.outcome, &r.tag);
+        assert!(o.completed, "{tag}: {}", o.status);
+        assert_records_intact(&r);
+        let imb = assert_ledger(&r);
+        let first = *o.relaxation_steps.first().expect("relaxation steps");
+        assert!(first > o.peak_step, "{tag}: relaxation before the peak");
+        assert_same_steps(&r, &plain, 0..first);
+        let last = o.records.last().unwrap();
+        let peak = o.records[o.peak_step].load_n;
+        assert!(last.load_n < c.stop.load_fraction.unwrap() * peak);
+        assert!(
+            last.relaxation_j < 0.1 * last.dissipated_j,
+            "{tag}: damping {} J against {} J dissipated",
+            last.relaxation_j,
+            last.dissipated_j
+        );
+        println!(
+            "[{tag}] {} relaxation steps from step {first}, end load {:.3} of the peak, damping {:.2e} of the \
+             dissipation, max ledger {imb:.2e}",
+            o.relaxation_steps.len(),
+            last.load_n / peak,
+            last.relaxation_j / last.dissipated_j
+        );
+    }
+}
