@@ -1203,3 +1203,64 @@ fn relaxation_completes_the_multi_crack_variants_that_stop_without_it() {
         );
     }
 }
+
+/// The damping of relaxation steps is the elastic stiffness `C = K0`, in the force and in the matrix alike:
+/// on the elastic bar (`K_T = K0` at the undeformed state) the damping force of an increment δ equals the
+/// change of the internal force, `γ (f_int(δ) − f_int(0))`, to round-off, and the damped response to the
+/// reference load is the undamped one divided by `1 + γ` (both to 1e-10).
+#[test]
+fn relaxation_damping_is_the_elastic_stiffness_in_force_and_matrix() {
+    use czfem::solver::newton::{Relaxation, State, System};
+    let c = case("bar_snapback.toml", &[]);
+    let model = czfem::run::prepare(&c, None, None).expect("model");
+    let mut system = System::new(&model).expect("system");
+    let committed = vec![[czfem::law::gbk::GbkState::default(); 2]; model.mesh.interfaces.len()];
+    let mut zero = State::zero(&model);
+    let d0 = system
+        .reference_response(&committed, &mut zero)
+        .expect("elastic response");
+    system.capture_damping();
+    // a small elastic increment along the undamped response
+    let scale = 1e-3 / d0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut moved = State::zero(&model);
+    moved.a = d0.iter().map(|v| v * scale * 1e-6).collect();
+    let n = model.dofs.n_eq;
+    let internal = |system: &mut System, state: &mut State| {
+        system.evaluate(&committed, state, false).expect("evaluate");
+        let mut f = vec![0.0; n];
+        model.dofs.gather(&system.f_full, &mut f);
+        f
+    };
+    let (f0, f1) = (
+        internal(&mut system, &mut zero),
+        internal(&mut system, &mut moved),
+    );
+    let gamma = 0.7;
+    system.relaxation = Some(Relaxation {
+        gamma,
+        origin: vec![0.0; n],
+    });
+    let damping = system.damping_force(&moved.a);
+    let norm = f1.iter().map(|v| v.abs()).fold(0.0f64, f64::max);
+    for e in 0..n {
+        let expected = gamma * (f1[e] - f0[e]);
+        assert!(
+            (damping[e] - expected).abs() <= 1e-10 * gamma * norm,
+            "equation {e}: damping force {} N, γ Δf_int {expected} N",
+            damping[e]
+        );
+    }
+    let mut origin = State::zero(&model);
+    let d1 = system
+        .reference_response(&committed, &mut origin)
+        .expect("damped response");
+    let big = d0.iter().map(|v| v.abs()).fold(0.0f64, f64::max);
+    for e in 0..n {
+        assert!(
+            (d1[e] * (1.0 + gamma) - d0[e]).abs() <= 1e-10 * big,
+            "equation {e}: damped {} vs undamped {} / (1 + γ)",
+            d1[e],
+            d0[e]
+        );
+    }
+}
