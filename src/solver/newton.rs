@@ -112,10 +112,10 @@ pub struct System<'m> {
 /// A relaxation step: pseudo-time Euler on damped equilibrium `λ f̂ + f_c − f_int(a) − γ C (a − a₀) = 0`, with
 /// `C` the elastic tangent (stiffness-proportional damping) and `γ ≥ 0` the (dimensionless) damping. The
 /// damping force `γ C (a − a₀)` is the out-of-balance force left at the end of the step; it vanishes at
-/// equilibrium. With `C` the elastic stiffness the iteration matrix `K_T + γ C` is positive definite for any
-/// `γ` of order one (softening slopes are far below the interface stiffness), and the load still reaches
-/// the control's monitor through `C` however large `γ` is (a diagonal damping would decouple them and make
-/// the bordered constraint singular).
+/// equilibrium. With `C` the elastic stiffness the iteration matrix `K_T + γ C` is positive definite once `γ`
+/// exceeds the ratio of the steepest softening slopes to the interface stiffness (about 1e-3 here), and the
+/// load still reaches the control's monitor through `C` however large `γ` is (a diagonal damping would
+/// decouple them and make the bordered constraint singular).
 #[derive(Clone, Debug)]
 pub struct Relaxation {
     pub gamma: f64,
@@ -326,6 +326,10 @@ impl<'m> System<'m> {
         let Some(r) = &self.relaxation else {
             return Vec::new();
         };
+        assert!(
+            !self.damping.is_empty(),
+            "System::capture_damping must be called before a relaxation step"
+        );
         let p = &self.assembler.pattern;
         let mut y = vec![0.0; a.len()];
         for j in 0..p.n {
