@@ -227,7 +227,7 @@ fn main() -> Result<()> {
                     .outcome
                     .records
                     .iter()
-                    .filter(|x| x.relaxation)
+                    .filter(|x| x.is_relaxation())
                     .map(|x| (x.platen_disp_m, x.load_n)),
             ),
             Style::Markers,

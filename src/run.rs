@@ -302,7 +302,6 @@ fn records_fallback(model: &Model) -> StepRecord {
         cracked_shear: 0,
         energy_imbalance_rel: 0.0,
         relaxation_j: 0.0,
-        relaxation: false,
     }
 }
 

@@ -25,11 +25,7 @@ fn coarse(relaxation: bool) -> RunResult {
 
 #[test]
 fn relaxation_carries_the_coarse_disc_through_its_snap_to_20_percent() {
-    let (plain, relaxed) = std::thread::scope(|s| {
-        let a = s.spawn(|| coarse(false));
-        let b = s.spawn(|| coarse(true));
-        (a.join().expect("run"), b.join().expect("run"))
-    });
+    let (plain, relaxed) = common::without_and_with(coarse);
     let s = &relaxed.summary;
     let steps = &s.relaxation_steps;
     let (a, b) = (&plain.outcome.records, &relaxed.outcome.records);

@@ -28,11 +28,7 @@ fn coarse(rescue: bool) -> RunResult {
 
 #[test]
 fn rescue_steps_carry_the_coarse_disc_into_the_post_peak() {
-    let (plain, rescued) = std::thread::scope(|s| {
-        let a = s.spawn(|| coarse(false));
-        let b = s.spawn(|| coarse(true));
-        (a.join().expect("run"), b.join().expect("run"))
-    });
+    let (plain, rescued) = common::without_and_with(coarse);
     let steps = &rescued.summary.rescue_steps;
     eprintln!(
         "without rescue: {} steps, `{}`; with: {} steps, {} rescue steps (first {:?}), `{}`",

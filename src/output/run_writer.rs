@@ -309,7 +309,7 @@ impl<'m> RunWriter<'m> {
             e(&|s| s.dissipated_j),
             Style::Line,
         ));
-        let relaxed = r.iter().any(|s| s.relaxation);
+        let relaxed = r.iter().any(StepRecord::is_relaxation);
         if relaxed {
             energy.series.push(Series::new(
                 "damping of relaxation steps",
@@ -478,7 +478,11 @@ fn relaxation_markers(
     records: &[StepRecord],
     xy: impl Fn(&StepRecord) -> (f64, f64),
 ) -> Option<Series> {
-    let points: Vec<(f64, f64)> = records.iter().filter(|s| s.relaxation).map(xy).collect();
+    let points: Vec<(f64, f64)> = records
+        .iter()
+        .filter(|s| s.is_relaxation())
+        .map(xy)
+        .collect();
     (!points.is_empty()).then(|| {
         Series::new(
             "relaxation steps (damped, not equilibria)",

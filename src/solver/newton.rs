@@ -8,7 +8,7 @@
 use super::control::{Constraint, Linearised};
 use crate::assembly::{Assembler, AssemblyError, Energies, PointResult, PointRule};
 use crate::law::gbk::{GbkState, Regime};
-use crate::linsolve::{LuSolver, SolveError};
+use crate::linsolve::{LuSolver, Pattern, SolveError};
 use crate::model::{InterfaceLaw, Model};
 use nalgebra::{Matrix2, Vector2};
 
@@ -106,6 +106,8 @@ pub struct System<'m> {
     /// The damping matrix `C` of relaxation steps: the initial (elastic) tangent, in pattern order (N/m;
     /// [`Self::capture_damping`]).
     damping: Vec<f64>,
+    /// The damping force of the current evaluation (N per equation), reused.
+    damping_scratch: Vec<f64>,
     f_scratch: Vec<f64>,
 }
 
@@ -175,6 +177,7 @@ impl<'m> System<'m> {
             extrapolation: None,
             relaxation: None,
             damping: Vec::new(),
+            damping_scratch: Vec::new(),
             f_scratch: vec![0.0; 2 * model.nodes()],
         })
     }
@@ -250,8 +253,21 @@ impl<'m> System<'m> {
                 .assemble(model, &self.u_full, &state.points, &mut self.f_full, values);
         model.dofs.gather(&self.f_full, &mut self.f_int);
         if let Some(relax) = &self.relaxation {
-            let force = self.damping_force(&state.a);
-            self.f_int.iter_mut().zip(&force).for_each(|(f, d)| *f += d);
+            // summed apart, then added: the force is the one `damping_force` reports, to the bit
+            let force = &mut self.damping_scratch;
+            force.clear();
+            force.resize(model.dofs.n_eq, 0.0);
+            add_damping_force(
+                &self.assembler.pattern,
+                &self.damping,
+                relax,
+                &state.a,
+                force,
+            );
+            self.f_int
+                .iter_mut()
+                .zip(force.iter())
+                .for_each(|(f, d)| *f += d);
             if matrix {
                 let g = relax.gamma;
                 self.values
@@ -326,21 +342,8 @@ impl<'m> System<'m> {
         let Some(r) = &self.relaxation else {
             return Vec::new();
         };
-        assert!(
-            !self.damping.is_empty(),
-            "System::capture_damping must be called before a relaxation step"
-        );
-        let p = &self.assembler.pattern;
         let mut y = vec![0.0; a.len()];
-        for j in 0..p.n {
-            let x = r.gamma * (a[j] - r.origin[j]);
-            if x == 0.0 {
-                continue;
-            }
-            for q in p.col_ptr[j] as usize..p.col_ptr[j + 1] as usize {
-                y[p.row_idx[q] as usize] += self.damping[q] * x;
-            }
-        }
+        add_damping_force(&self.assembler.pattern, &self.damping, r, a, &mut y);
         y
     }
 
@@ -640,6 +643,30 @@ impl System<'_> {
             loose,
             held: self.n_held,
         })
+    }
+}
+
+/// Adds the damping force `γ C (a − a₀)` of `relax` to `out` (N per equation); `damping` holds `C` in the
+/// order of `pattern` ([`System::capture_damping`]).
+fn add_damping_force(
+    pattern: &Pattern,
+    damping: &[f64],
+    relax: &Relaxation,
+    a: &[f64],
+    out: &mut [f64],
+) {
+    assert!(
+        !damping.is_empty(),
+        "System::capture_damping must be called before a relaxation step"
+    );
+    for j in 0..pattern.n {
+        let x = relax.gamma * (a[j] - relax.origin[j]);
+        if x == 0.0 {
+            continue;
+        }
+        for q in pattern.col_ptr[j] as usize..pattern.col_ptr[j + 1] as usize {
+            out[pattern.row_idx[q] as usize] += damping[q] * x;
+        }
     }
 }
 

@@ -51,8 +51,14 @@ pub struct StepRecord {
     pub energy_imbalance_rel: f64,
     /// Energy absorbed by the damping of relaxation steps, cumulative (J; [`RELAX_AFTER_ATTEMPTS`]).
     pub relaxation_j: f64,
-    /// Whether this step is a relaxation step (damped, not an equilibrium; its last one is).
-    pub relaxation: bool,
+}
+
+impl StepRecord {
+    /// Whether this step is a relaxation step (`control_mode = "relaxation"`: damped, not an equilibrium,
+    /// except the last of a relaxation).
+    pub fn is_relaxation(&self) -> bool {
+        self.control_mode == "relaxation"
+    }
 }
 
 /// What the solver hands to the output after every converged step.
@@ -398,18 +404,24 @@ struct Runner<'m, 'o> {
     /// Scale of the next rescue step relative to its basis (cut by the accuracy control).
     rescue_scale: f64,
     rescue_steps: Vec<usize>,
-    /// The damping `γ` of the next relaxation step while the structure is being relaxed.
-    relax_gamma: Option<f64>,
-    /// Damping force (N per equation) at the committed state: the out-of-balance left by the last
-    /// relaxation step; empty at an equilibrium.
-    relax_force: Vec<f64>,
-    /// Relaxation steps of the current relaxation.
-    relax_count: usize,
+    /// The relaxation in progress, if the structure is being relaxed.
+    relax: Option<Relaxing>,
     /// Relaxations in a row that ended where they started ([`RELAX_MAX_IN_A_ROW`]).
     relaxations_in_a_row: usize,
-    /// Load factor and dissipated energy (J) where the current relaxation started.
-    relax_origin: (f64, f64),
     relaxation_steps: Vec<usize>,
+}
+
+/// A relaxation in progress ([`RELAX_AFTER_ATTEMPTS`]).
+struct Relaxing {
+    /// The damping `γ` of the next relaxation step.
+    gamma: f64,
+    /// Damping force (N per equation) at the committed state: the out-of-balance the last relaxation
+    /// step left; empty before the first.
+    force: Vec<f64>,
+    /// Relaxation steps committed so far.
+    steps: usize,
+    /// Load factor and dissipated energy (J) where the relaxation started.
+    origin: (f64, f64),
 }
 
 /// Runs the path-following analysis of `model`.
@@ -544,11 +556,8 @@ impl<'m, 'o> Runner<'m, 'o> {
             rescue_holdoff: 0,
             rescue_streak: RESCUE_STREAK,
             rescue_steps: Vec::new(),
-            relax_gamma: None,
-            relax_force: Vec::new(),
-            relax_count: 0,
+            relax: None,
             relaxations_in_a_row: 0,
-            relax_origin: (0.0, 0.0),
             relaxation_steps: Vec::new(),
             rescue_basis: None,
             steps_without_progress: 0,
@@ -733,7 +742,7 @@ impl<'m, 'o> Runner<'m, 'o> {
                     false,
                 ));
             }
-            let relaxing = self.relax_gamma;
+            let relaxing = self.relax.as_ref().map(|r| r.gamma);
             let rescue = relaxing.is_none()
                 && (std::mem::take(&mut self.rescue_next) || self.rescue_holdoff > 0);
             let rescue_plan = rescue.then(|| self.rescue_plan()).flatten();
@@ -747,7 +756,7 @@ impl<'m, 'o> Runner<'m, 'o> {
                     // failures (a structure relaxed from an equilibrium stays there, however unstable;
                     // a large advance would be absorbed by the damping); the next ones hold it. The
                     // reported step size is the damping γ.
-                    let plan = if self.relax_count == 0 {
+                    let plan = if self.relax.as_ref().is_some_and(|r| r.steps == 0) {
                         self.plan_for(mode, self.sizes.get(mode))
                     } else {
                         Plan {
@@ -862,9 +871,9 @@ impl<'m, 'o> Runner<'m, 'o> {
                         accuracy_retries += 1;
                         self.accuracy_rejections += 1;
                         let factor = (0.9 * (allowed / error.abs()).sqrt()).clamp(0.1, 0.7);
-                        if let Some(gamma) = relaxing {
+                        if let Some(r) = &mut self.relax {
                             // a smaller relaxation step: more damping
-                            self.relax_gamma = Some(gamma / factor);
+                            r.gamma /= factor;
                             continue;
                         }
                         if rescue {
@@ -946,7 +955,6 @@ impl<'m, 'o> Runner<'m, 'o> {
                     }
                     let mut rec = self.record(step, iterations, plan.size);
                     if relaxing.is_some() {
-                        rec.relaxation = true;
                         rec.control_mode = "relaxation";
                     }
                     let is_peak = rec.load_n > self.peak_load && relaxing.is_none();
@@ -954,7 +962,11 @@ impl<'m, 'o> Runner<'m, 'o> {
                     self.emit(rec, is_peak)?;
                     if relaxing.is_some() {
                         if !relaxed {
-                            if self.relax_count >= RELAX_MAX_STEPS {
+                            if self
+                                .relax
+                                .as_ref()
+                                .is_some_and(|r| r.steps >= RELAX_MAX_STEPS)
+                            {
                                 return Ok((
                                     format!(
                                         "stopped: {RELAX_MAX_STEPS} relaxation steps from step {} found no \
@@ -1006,8 +1018,9 @@ impl<'m, 'o> Runner<'m, 'o> {
                     step_cuts += 1;
                     failures_in_mode += 1;
                     accuracy_retries = 0;
-                    if let Some(gamma) = relaxing {
-                        let gamma = RELAX_GAMMA_STIFFEN * gamma;
+                    if let Some(r) = &mut self.relax {
+                        r.gamma *= RELAX_GAMMA_STIFFEN;
+                        let gamma = r.gamma;
                         self.observer.message(&format!(
                             "step {step}: relaxation step failed ({failure}); damping raised to {gamma:.3e}"
                         ));
@@ -1022,7 +1035,6 @@ impl<'m, 'o> Runner<'m, 'o> {
                                 false,
                             ));
                         }
-                        self.relax_gamma = Some(gamma);
                         continue;
                     }
                     self.observer.message(&format!(
@@ -1056,9 +1068,12 @@ impl<'m, 'o> Runner<'m, 'o> {
                             "step {step}: relaxing the structure at the held {} value",
                             self.relax_mode().name()
                         ));
-                        self.relax_gamma = Some(RELAX_GAMMA_START);
-                        self.relax_count = 0;
-                        self.relax_origin = (self.state.lambda, self.ledger.dissipated);
+                        self.relax = Some(Relaxing {
+                            gamma: RELAX_GAMMA_START,
+                            force: Vec::new(),
+                            steps: 0,
+                            origin: (self.state.lambda, self.ledger.dissipated),
+                        });
                         attempts = 0;
                         continue;
                     }
@@ -1255,9 +1270,10 @@ impl<'m, 'o> Runner<'m, 'o> {
     /// by the trapezoid rule between the damping force left by the previous relaxation step and
     /// `force`, this step's.
     fn damping_work(&self, force: &[f64], start: &[f64], end: &[f64]) -> f64 {
+        let previous = self.relax.as_ref().map_or(&[][..], |r| &r.force[..]);
         (0..start.len())
             .map(|e| {
-                let before = self.relax_force.get(e).copied().unwrap_or(0.0);
+                let before = previous.get(e).copied().unwrap_or(0.0);
                 0.5 * (before + force[e]) * (end[e] - start[e])
             })
             .sum()
@@ -1269,13 +1285,16 @@ impl<'m, 'o> Runner<'m, 'o> {
     /// `optimal_iterations`.
     fn relax_done(&mut self, force: Vec<f64>, step: usize, iterations: usize) -> bool {
         self.relaxation_steps.push(step);
-        self.relax_count += 1;
+        let Some(relax) = &mut self.relax else {
+            return false;
+        };
+        relax.steps += 1;
+        let (steps, (lambda, dissipated)) = (relax.steps, relax.origin);
 
         let settings = self.newton_settings(self.mode);
         let scale = (self.state.lambda.abs() * self.f_ref_norm).max(settings.force_floor);
         let out = norm(&force) / scale.max(f64::MIN_POSITIVE);
         if out <= self.ctl.loose_tolerance {
-            let (lambda, dissipated) = self.relax_origin;
             let moved = (self.state.lambda - lambda).abs() > 1e-9 * lambda.abs()
                 || self.ledger.dissipated - dissipated > 1e-9 * dissipated.abs();
             self.relaxations_in_a_row = if moved {
@@ -1284,20 +1303,20 @@ impl<'m, 'o> Runner<'m, 'o> {
                 self.relaxations_in_a_row + 1
             };
             self.observer.message(&format!(
-                "step {step}: relaxed to equilibrium after {} relaxation steps (out-of-balance {out:.2e})",
-                self.relax_count
+                "step {step}: relaxed to equilibrium after {steps} relaxation steps (out-of-balance {out:.2e})"
             ));
-            self.relax_gamma = None;
-            self.relax_force.clear();
-            self.relax_count = 0;
+            self.relax = None;
             // the relaxation's increment is no predictor for the next step
             self.last_increment = None;
             true
         } else {
-            if iterations <= self.ctl.optimal_iterations {
-                self.relax_gamma = self.relax_gamma.map(|g| RELAX_GAMMA_EASE * g);
+            let eased = iterations <= self.ctl.optimal_iterations;
+            if let Some(relax) = &mut self.relax {
+                if eased {
+                    relax.gamma *= RELAX_GAMMA_EASE;
+                }
+                relax.force = force;
             }
-            self.relax_force = force;
             false
         }
     }
@@ -1353,7 +1372,6 @@ impl<'m, 'o> Runner<'m, 'o> {
             cracked_shear: cs,
             energy_imbalance_rel: relative_imbalance(w, stored, d + self.ledger.relaxation),
             relaxation_j: self.ledger.relaxation,
-            relaxation: false,
         }
     }
 

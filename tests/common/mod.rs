@@ -393,3 +393,12 @@ pub fn coarse_disc(
     case.control.relaxation = relaxation;
     run_quiet(&case, Some(size), group, tag)
 }
+
+/// `run(false)` and `run(true)` side by side on two threads: a feature's run against the same run without it.
+pub fn without_and_with<T: Send>(run: impl Fn(bool) -> T + Sync) -> (T, T) {
+    std::thread::scope(|s| {
+        let a = s.spawn(|| run(false));
+        let b = s.spawn(|| run(true));
+        (a.join().expect("run"), b.join().expect("run"))
+    })
+}

@@ -453,7 +453,6 @@ pub fn run_stepped(text: &str, mesh: &Mesh, loading: &Loading) -> FeRun {
                 cracked_shear: 0,
                 energy_imbalance_rel: (work - stored - dissipated) / denom,
                 relaxation_j: 0.0,
-                relaxation: false,
             },
             points: state.points.iter().flatten().copied().collect(),
             block_force: f,
