@@ -138,6 +138,12 @@ pub struct BenchRow {
     /// Numeric factorisation and two-column solve of that unsymmetric tangent.
     pub unsymmetric_numeric_s: f64,
     pub unsymmetric_solve_s: f64,
+    /// Lanes of the multifrontal LU (1: one thread; more: subtrees eliminated side by side on rayon's
+    /// threads, then the supernodes above them), and the same numeric factorisation on one lane.
+    pub lanes: usize,
+    pub unsymmetric_numeric_one_lane_s: f64,
+    /// Flops of one multifrontal factorisation (0 when none was made).
+    pub frontal_flops: f64,
     /// The whole elastic run without output (`run_path`: set-up, predictor, load step), once.
     pub run_s: f64,
     /// Peak resident memory of the process (`VmHWM`), when the platform reports it.
@@ -159,7 +165,7 @@ impl fmt::Display for BenchTable {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
-            "{:>7} {:>8} {:>8} {:>8} {:>9} {:>8} {:>9} {:>8} {:>8} {:>8} {:>8} {:>10} {:>8} {:>8} {:>8} {:>7} {:>8}",
+            "{:>7} {:>8} {:>8} {:>8} {:>9} {:>8} {:>9} {:>8} {:>8} {:>8} {:>8} {:>10} {:>8} {:>8} {:>5} {:>8} {:>7} {:>8} {:>7} {:>8}",
             "h (mm)",
             "tri",
             "iface",
@@ -174,6 +180,9 @@ impl fmt::Display for BenchTable {
             "unsym",
             "num-u",
             "solve-u",
+            "lanes",
+            "num-u-1",
+            "Gflop",
             "run",
             "asm/num",
             "peak MB"
@@ -181,7 +190,7 @@ impl fmt::Display for BenchTable {
         for r in &self.0 {
             writeln!(
                 f,
-                "{:>7.2} {:>8} {:>8} {:>8} {:>9} {:>8} {:>9.4} {:>8.4} {:>8.4} {:>8.4} {:>8.4} {:>10} {:>8.4} {:>8.4} {:>8.3} {:>7.3} {:>8}",
+                "{:>7.2} {:>8} {:>8} {:>8} {:>9} {:>8} {:>9.4} {:>8.4} {:>8.4} {:>8.4} {:>8.4} {:>10} {:>8.4} {:>8.4} {:>5} {:>8.4} {:>7.3} {:>8.3} {:>7.3} {:>8}",
                 r.h_m * 1e3,
                 r.triangles,
                 r.interfaces,
@@ -196,6 +205,9 @@ impl fmt::Display for BenchTable {
                 r.unsymmetric_factorisation,
                 r.unsymmetric_numeric_s,
                 r.unsymmetric_solve_s,
+                r.lanes,
+                r.unsymmetric_numeric_one_lane_s,
+                r.frontal_flops * 1e-9,
                 r.run_s,
                 r.assembly_over_factorisation(),
                 r.peak_memory_bytes
@@ -325,7 +337,21 @@ pub fn measure(h: f64, repeats: usize, method: Method) -> Result<BenchRow, Bench
     let (unsym_numeric_t, unsym_solve_t) =
         time_factorisations(&mut lu, &unsymmetric, &model.reference_load, repeats)?;
     let unsymmetric_factorisation = lu.factorisation().map_or("none", |f| f.name()).to_string();
+    let lanes = lu.frontal_lanes().unwrap_or(1);
+    let frontal_flops = lu.frontal_flops().unwrap_or(0.0);
     drop(lu);
+    // One lane: the analysis made on a one-thread pool.
+    let one_thread = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .map_err(|e| BenchError::Invalid {
+            parameter: "threads",
+            reason: format!("no one-thread pool: {e}"),
+        })?;
+    let (one_lane_t, _) = one_thread.install(|| {
+        let mut lu = LuSolver::with_method(assembler.pattern.clone(), method)?;
+        time_factorisations(&mut lu, &unsymmetric, &model.reference_load, repeats)
+    })?;
 
     let settings = PathSettings {
         control: case.control.clone(),
@@ -358,6 +384,9 @@ pub fn measure(h: f64, repeats: usize, method: Method) -> Result<BenchRow, Bench
         unsymmetric_factorisation,
         unsymmetric_numeric_s: median(unsym_numeric_t),
         unsymmetric_solve_s: median(unsym_solve_t),
+        lanes,
+        unsymmetric_numeric_one_lane_s: median(one_lane_t),
+        frontal_flops,
         run_s,
         peak_memory_bytes: crate::output::summary::peak_memory_bytes(),
     })
@@ -575,6 +604,7 @@ mod tests {
             row.solve_s,
             row.unsymmetric_numeric_s,
             row.unsymmetric_solve_s,
+            row.unsymmetric_numeric_one_lane_s,
             row.run_s,
         ] {
             assert!(t > 0.0 && t.is_finite());

@@ -11,6 +11,15 @@
 //! pivot is refused ([`FrontalError::ZeroPivot`]); stability is checked where it matters, on every solve,
 //! by [`super::LuSolver`] (backward error, iterative refinement, else faer's LU with partial pivoting).
 //!
+//! Parallel elimination: the fronts of disjoint subtrees of the elimination tree depend on nothing but
+//! their own descendants. The symbolic analysis cuts the tree below its top into whole subtrees and deals
+//! them to as many *lanes* as rayon has threads, balancing the work (flops) of the lanes; each lane
+//! eliminates its subtrees in postorder with its own frontal workspace and stack of contribution blocks,
+//! the lanes side by side, then a last lane eliminates the supernodes above them (the top separators, a
+//! sixth of the work on the default disc). Each front still adds its children's contributions in the same
+//! order, so the factor is the same to the bit with any number of lanes; the solves run in the one-lane
+//! postorder, so the solution is too.
+//!
 //! Unknowns and equations keep the pattern's numbering outside this module; inside, everything is in the
 //! fill-reducing order `new = perm_inv[old]`.
 
@@ -26,6 +35,8 @@ use faer::sparse::linalg::cholesky::{
 };
 use faer::sparse::linalg::{SupernodalThreshold, SymbolicSupernodalParams};
 use faer::{Accum, MatMut, MatRef, Par, Side};
+use rayon::prelude::*;
+use std::ops::Range;
 
 /// Fronts whose Schur update has fewer multiply-adds than this use plain loops; larger ones faer's matmul.
 const DENSE_KERNEL_MIN_FLOPS: usize = 4096;
@@ -40,12 +51,32 @@ pub enum FrontalError {
 
 /// Symbolic analysis (done once per pattern), factor values and workspace of the multifrontal LU.
 pub struct FrontalLu {
+    plan: Plan,
+    /// Factor of supernode `s` at `values[plan.factor_ptr[s]..]`: the `m × k` panel `[L11\U11; L21]`, then
+    /// `U12` (`k × p`).
+    values: Vec<f64>,
+    /// Row permutation inside every supernode: row `i` of the factored block of `s` is row
+    /// `row_perm[plan.perm_ptr[s] + i]` (block-local) of the assembled one.
+    row_perm: Vec<u32>,
+    /// The lanes of the numeric factorisation: all but the last eliminate whole subtrees side by side, the
+    /// last the supernodes above them afterwards (one lane only when a split does not pay).
+    lanes: Vec<Lane>,
+    factorised: bool,
+}
+
+/// What the symbolic analysis fixes: ordering, supernodes, tree, assembly maps, storage layout.
+struct Plan {
     n: usize,
     /// `perm_fwd[new] = old` (fill-reducing order).
     perm_fwd: Vec<u32>,
-    /// Supernodes in a postorder of the supernodal elimination tree (children before parents, every
-    /// subtree contiguous), the order of elimination and of the forward solve.
+    /// Supernodes in the order of elimination: lane after lane, each lane's subtrees in postorder and the
+    /// last lane's supernodes (the ancestors of the others') in postorder too; children always come before
+    /// their parent.
     order: Vec<u32>,
+    /// Supernodes in a postorder of the supernodal elimination tree (children before parents, every
+    /// subtree contiguous): the order of the forward solve, reversed for the backward solve. It is the
+    /// elimination order of one lane, so that the solution does not depend on the lanes by a rounding.
+    postorder: Vec<u32>,
     /// First column and past-the-end column of every supernode (fill-reducing order).
     begin: Vec<u32>,
     end: Vec<u32>,
@@ -57,41 +88,79 @@ pub struct FrontalLu {
     /// How many of a supernode's `pattern` entries fall in its parent's diagonal block (they come first).
     in_parent_block: Vec<u32>,
     /// Children of supernode `s` in postorder, `children[children_ptr[s]..children_ptr[s + 1]]`: their
-    /// contribution blocks lie on top of the stack in this order when `s` is eliminated.
+    /// contribution blocks are added to the front of `s` in this order, whatever lane computed them.
     children_ptr: Vec<u32>,
     children: Vec<u32>,
     /// `(value index in the pattern, column-major offset in the front)` of every original entry.
     assembly_ptr: Vec<u32>,
     assembly: Vec<(u32, u32)>,
-    /// Offset of supernode `s`'s factor in `values` (laid out in elimination order, not by `s`): the `m × k`
-    /// panel `[L11\U11; L21]`, then `U12` (`k × p`).
+    /// Offsets of supernode `s`'s factor in `values` and of its row permutation in `row_perm` (both laid
+    /// out in `order`, so that every lane owns one contiguous part of each).
     factor_ptr: Vec<usize>,
-    values: Vec<f64>,
-    /// Row permutation inside every supernode: row `i` of the factored block `b..e` is row
-    /// `row_perm[b + i]` (block-local) of the assembled one.
-    row_perm: Vec<u32>,
-    /// Workspace for a front's trailing block F22 (`front_rows²`).
-    front: Vec<f64>,
-    /// Largest number of rows below a supernode's block.
+    perm_ptr: Vec<u32>,
+    /// Lane that eliminates supernode `s`, and where in that lane's stack its contribution block lies.
+    lane_of: Vec<u32>,
+    block_at: Vec<usize>,
+    /// Largest number of rows below a supernode's block, and of columns in a block.
     front_rows: usize,
-    dense: DenseScratch,
-    stack: Vec<f64>,
-    factorised: bool,
+    k_max: usize,
+    /// Flops of one numeric factorisation ([`front_flops`] summed).
+    flops: f64,
 }
+
+/// One lane of the numeric factorisation: a run of `Plan::order`, eliminated on one thread with its own
+/// workspace.
+struct Lane {
+    /// The lane's supernodes, `order[nodes]`, and its parts of the factor, `values[values]`, and of the row
+    /// permutations, `row_perm[perms]`.
+    nodes: Range<usize>,
+    values: Range<usize>,
+    perms: Range<usize>,
+    /// Workspace for a front's trailing block F22 (`p²` of the lane's largest front).
+    front: Vec<f64>,
+    dense: DenseScratch,
+    /// Contribution blocks of the lane's supernodes, each at its `Plan::block_at` (a stack: a block is
+    /// overwritten once its parent, in the same lane, has consumed it).
+    stack: Vec<f64>,
+}
+
+/// Factorisations of less work than this (flops, [`FrontalLu::flops`]) run on one lane. Measured with
+/// `czfem bench` on the 2-core machine (medians of 9, unsymmetric disc tangents, 2026-12-15): at
+/// h = 1 mm (3.9e8 flops) two lanes take 0.016 s against 0.022 s on one, 1.4 ×; at 1.5 mm (1.1e8) the two
+/// were within the noise of each other (0.008 s, either faster in one of two runs), at 2 mm (0.6e8) one
+/// lane was faster.
+pub const PARALLEL_ELIMINATION_MIN_FLOPS: f64 = 2e8;
+
+/// A split into lanes is kept only if its critical path (the heaviest lane plus the supernodes above the
+/// lanes) is at most this share of the whole work.
+const PARALLEL_MAX_CRITICAL_SHARE: f64 = 0.8;
+
+/// Subtrees cut from the top of the tree at most while looking for a balanced split.
+const MAX_CUTS: usize = 64;
 
 impl FrontalLu {
     /// Symbolic analysis of a pattern that is symmetric, `transpose[k]` being the position of entry
-    /// `(c, r)` for the entry `(r, c)` at position `k`.
+    /// `(c, r)` for the entry `(r, c)` at position `k`. The work is split into as many lanes as rayon has
+    /// threads (at the time of the call) where that pays; the factor is the same to the bit in any case.
     pub fn new(pattern: &Pattern, transpose: &[u32]) -> Result<Self, SolveError> {
-        Self::with_supernodes(pattern, transpose, SymbolicSupernodalParams::default())
+        Self::with_options(
+            pattern,
+            transpose,
+            SymbolicSupernodalParams::default(),
+            rayon::current_num_threads(),
+            PARALLEL_ELIMINATION_MIN_FLOPS,
+        )
     }
 
     /// [`Self::new`] with faer's supernode relaxation parameters (`relax: None` keeps the fundamental
-    /// supernodes, which the tests use to control where a pivot lies).
-    fn with_supernodes(
+    /// supernodes, which the tests use to control where a pivot lies), the number of parallel lanes wanted
+    /// and the least work for which they are used.
+    fn with_options(
         pattern: &Pattern,
         transpose: &[u32],
         supernodal_params: SymbolicSupernodalParams<'_>,
+        max_lanes: usize,
+        min_parallel_flops: f64,
     ) -> Result<Self, SolveError> {
         let n = pattern.n;
         if transpose.len() != pattern.nnz() {
@@ -157,28 +226,39 @@ impl FrontalLu {
         let parent: Vec<Option<usize>> = (0..ns)
             .map(|s| rows(s).iter().min().map(|&r| super_of[r as usize] as usize))
             .collect();
-        let order = postorder(&parent);
+        let postorder = postorder(&parent);
+        let mut children: Vec<Vec<usize>> = vec![Vec::new(); ns];
+        for &s in &postorder {
+            if let Some(p) = parent[s as usize] {
+                children[p].push(s as usize);
+            }
+        }
+        let flops: Vec<f64> = (0..ns)
+            .map(|s| front_flops((end[s] - begin[s]) as usize, rows(s).len()))
+            .collect();
+        let groups = split_subtrees(&postorder, &children, &flops, max_lanes, min_parallel_flops);
+        let (order, lane_of, lane_nodes) = elimination_order(&postorder, &children, &groups);
 
-        // Front positions, assembly maps and the parents' slots, one supernode at a time.
+        // Front positions, assembly maps, the parents' slots and the storage layout, in elimination order.
+        let n_lanes = lane_nodes.len();
         let mut slot = vec![u32::MAX; n];
         let mut parent_slot = vec![0u32; below.len()];
         let mut in_parent_block = vec![0u32; ns];
         let mut assembly_ptr = Vec::with_capacity(ns + 1);
         let mut assembly = Vec::with_capacity(2 * pattern.nnz());
         assembly_ptr.push(0u32);
-        let mut children: Vec<Vec<usize>> = vec![Vec::new(); ns];
-        for &s in &order {
-            if let Some(p) = parent[s as usize] {
-                children[p].push(s as usize);
-            }
-        }
         let mut factor_ptr = vec![0usize; ns];
+        let mut perm_ptr = vec![0u32; ns];
+        let mut block_at = vec![0usize; ns];
         let mut k_max = 0usize;
-        let (mut stack_len, mut stack_peak) = (0usize, 0usize);
+        let mut stack_len = vec![0usize; n_lanes];
+        let mut stack_peak = vec![0usize; n_lanes];
+        let mut lane_rows = vec![0usize; n_lanes];
         let mut assembly_by_super: Vec<Vec<(u32, u32)>> = vec![Vec::new(); ns];
-        let mut total = 0usize;
+        let (mut total, mut total_perm) = (0usize, 0usize);
         for &s in &order {
             let s = s as usize;
+            let lane = lane_of[s] as usize;
             let (b, e) = (begin[s] as usize, end[s] as usize);
             let k = e - b;
             let m = k + rows(s).len();
@@ -202,7 +282,11 @@ impl FrontalLu {
                         in_parent_block[c] += 1;
                     }
                 }
-                stack_len -= rows(c).len().pow(2);
+                // A child's block leaves its lane's stack here if it lies in this lane's; the blocks of
+                // the other lanes' subtree roots stay where they are until the next factorisation.
+                if lane_of[c] as usize == lane {
+                    stack_len[lane] -= rows(c).len().pow(2);
+                }
             }
             let map = &mut assembly_by_super[s];
             for (j, new_col) in (b..e).enumerate() {
@@ -236,9 +320,13 @@ impl FrontalLu {
             }
             factor_ptr[s] = total;
             total += m * k + k * (m - k);
+            perm_ptr[s] = total_perm as u32;
+            total_perm += k;
             k_max = k_max.max(k);
-            stack_len += (m - k).pow(2);
-            stack_peak = stack_peak.max(stack_len);
+            lane_rows[lane] = lane_rows[lane].max(m - k);
+            block_at[s] = stack_len[lane];
+            stack_len[lane] += (m - k).pow(2);
+            stack_peak[lane] = stack_peak[lane].max(stack_len[lane]);
         }
         for s in 0..ns {
             assembly.extend_from_slice(&assembly_by_super[s]);
@@ -251,33 +339,58 @@ impl FrontalLu {
             children_flat.extend(kids.iter().map(|&c| c as u32));
             children_ptr.push(children_flat.len() as u32);
         }
-        let front_rows = (0..ns).map(|s| rows(s).len()).max().unwrap_or(0);
+        let front_rows = lane_rows.iter().copied().max().unwrap_or(0);
+        // Where each lane's part of the factor and of the row permutations starts and ends.
+        let start_of = |at: usize, ptr: &dyn Fn(usize) -> usize, whole: usize| {
+            order.get(at).map_or(whole, |&s| ptr(s as usize))
+        };
+        let mut lanes = Vec::with_capacity(n_lanes);
+        for (l, nodes) in lane_nodes.into_iter().enumerate() {
+            let values = start_of(nodes.start, &|s| factor_ptr[s], total)
+                ..start_of(nodes.end, &|s| factor_ptr[s], total);
+            let perms = start_of(nodes.start, &|s| perm_ptr[s] as usize, total_perm)
+                ..start_of(nodes.end, &|s| perm_ptr[s] as usize, total_perm);
+            lanes.push(Lane {
+                nodes,
+                values,
+                perms,
+                front: vec![0.0; lane_rows[l] * lane_rows[l]],
+                dense: DenseScratch::new(k_max)?,
+                stack: vec![0.0; stack_peak[l]],
+            });
+        }
         let mut values = Vec::new();
         values
             .try_reserve_exact(total)
             .map_err(|_| SolveError::Symbolic("out of memory for the LU factors".into()))?;
         values.resize(total, 0.0);
         Ok(FrontalLu {
-            n,
-            perm_fwd,
-            order,
-            begin,
-            end,
-            pattern_ptr,
-            pattern: below,
-            parent_slot,
-            in_parent_block,
-            children_ptr,
-            children: children_flat,
-            assembly_ptr,
-            assembly,
-            factor_ptr,
+            plan: Plan {
+                n,
+                perm_fwd,
+                order,
+                begin,
+                end,
+                pattern_ptr,
+                pattern: below,
+                parent_slot,
+                in_parent_block,
+                children_ptr,
+                children: children_flat,
+                assembly_ptr,
+                assembly,
+                factor_ptr,
+                perm_ptr,
+                lane_of,
+                block_at,
+                postorder,
+                front_rows,
+                k_max,
+                flops: flops.iter().sum(),
+            },
             values,
-            row_perm: vec![0; n],
-            front: vec![0.0; front_rows * front_rows],
-            front_rows,
-            dense: DenseScratch::new(k_max)?,
-            stack: vec![0.0; stack_peak],
+            row_perm: vec![0; total_perm],
+            lanes,
             factorised: false,
         })
     }
@@ -287,104 +400,53 @@ impl FrontalLu {
         self.values.len()
     }
 
-    fn rows(&self, s: usize) -> &[u32] {
-        &self.pattern[self.pattern_ptr[s] as usize..self.pattern_ptr[s + 1] as usize]
+    /// Flops of one numeric factorisation (dense kernels' count: panel LU, `U12`, Schur updates).
+    pub fn flops(&self) -> f64 {
+        self.plan.flops
     }
 
-    /// Numeric factorisation of the values `vals` (in the order of the pattern's entries).
+    /// Number of lanes the numeric factorisation runs in (1: one thread; else all but one run side by side).
+    pub fn lanes(&self) -> usize {
+        self.lanes.len()
+    }
+
+    /// Numeric factorisation of the values `vals` (in the order of the pattern's entries): the lanes of
+    /// whole subtrees side by side on rayon's threads, then the last lane.
     pub fn factorize(&mut self, vals: &[f64]) -> Result<(), FrontalError> {
         self.factorised = false;
         let FrontalLu {
-            order,
-            begin,
-            end,
-            pattern_ptr,
-            parent_slot,
-            in_parent_block,
-            children_ptr,
-            children,
-            assembly_ptr,
-            assembly,
-            factor_ptr,
+            plan,
             values,
             row_perm,
-            front,
-            dense,
-            stack,
+            lanes,
             ..
         } = self;
-        let n_rows = |s: usize| (pattern_ptr[s + 1] - pattern_ptr[s]) as usize;
-        let mut top = 0usize;
-        for &s in order.iter() {
-            let s = s as usize;
-            let (b, e) = (begin[s] as usize, end[s] as usize);
-            let k = e - b;
-            let p = n_rows(s);
-            let m = k + p;
-            // The front is factorised where its factor is stored: the panel [F11; F21] (m × k) and F12 (k × p)
-            // in `values`; F22 (p × p) in `front`, written by the Schur product.
-            let factor = &mut values[factor_ptr[s]..factor_ptr[s] + m * k + k * p];
-            factor.fill(0.0);
-            for &(v, off) in &assembly[assembly_ptr[s] as usize..assembly_ptr[s + 1] as usize] {
-                factor[off as usize] += vals[v as usize];
-            }
-            let (panel, u12) = factor.split_at_mut(m * k);
-            // The children's contribution blocks: the top of the stack, in postorder. Their columns and rows
-            // in this block go into the panel and F12 now, the rest into F22 after the elimination.
-            let kids = &children[children_ptr[s] as usize..children_ptr[s + 1] as usize];
-            top -= kids
-                .iter()
-                .map(|&c| n_rows(c as usize).pow(2))
-                .sum::<usize>();
-            // Each child's (slots in this front, how many fall in this block, contribution block, size).
-            let child_blocks = || {
-                kids.iter().scan(top, |at, &c| {
-                    let c = c as usize;
-                    let pc = n_rows(c);
-                    let start = *at;
-                    *at += pc * pc;
-                    Some((
-                        &parent_slot[pattern_ptr[c] as usize..pattern_ptr[c + 1] as usize],
-                        in_parent_block[c] as usize,
-                        &stack[start..start + pc * pc],
-                        pc,
-                    ))
-                })
-            };
-            for (slots, nb, block, pc) in child_blocks() {
-                for (bcol, &sc) in slots.iter().enumerate() {
-                    let src = &block[bcol * pc..(bcol + 1) * pc];
-                    let sc = sc as usize;
-                    if sc < k {
-                        let dst = &mut panel[sc * m..(sc + 1) * m];
-                        for (&sr, &v) in slots.iter().zip(src) {
-                            dst[sr as usize] += v;
-                        }
-                    } else {
-                        let dst = &mut u12[(sc - k) * k..(sc - k + 1) * k];
-                        for (&sr, &v) in slots[..nb].iter().zip(&src[..nb]) {
-                            dst[sr as usize] += v;
-                        }
-                    }
-                }
-            }
-
-            let f22 = &mut front[..p * p];
-            eliminate(panel, u12, f22, m, k, &mut row_perm[b..e], dense)
-                .map_err(|j| FrontalError::ZeroPivot { column: b + j })?;
-
-            for (slots, nb, block, pc) in child_blocks() {
-                for (bcol, &sc) in slots.iter().enumerate().skip(nb) {
-                    let src = &block[bcol * pc + nb..(bcol + 1) * pc];
-                    let dst = &mut f22[(sc as usize - k) * p..(sc as usize - k + 1) * p];
-                    for (&sr, &v) in slots[nb..].iter().zip(src) {
-                        dst[sr as usize - k] += v;
-                    }
-                }
-            }
-            stack[top..top + p * p].copy_from_slice(f22);
-            top += p * p;
+        let plan = &*plan;
+        let last = lanes.len() - 1;
+        let (subtrees, top) = lanes.split_at_mut(last);
+        let mut parts = Vec::with_capacity(subtrees.len());
+        let (mut values_rest, mut perms_rest) = (&mut values[..], &mut row_perm[..]);
+        for lane in subtrees.iter() {
+            let (v, vr) = std::mem::take(&mut values_rest).split_at_mut(lane.values.len());
+            let (p, pr) = std::mem::take(&mut perms_rest).split_at_mut(lane.perms.len());
+            (values_rest, perms_rest) = (vr, pr);
+            parts.push((v, p));
         }
+        subtrees
+            .par_iter_mut()
+            .zip(parts)
+            .enumerate()
+            .map(|(id, (lane, (v, p)))| eliminate_lane(plan, id, lane, v, p, vals, &[]))
+            .collect::<Result<Vec<()>, FrontalError>>()?;
+        eliminate_lane(
+            plan,
+            subtrees.len(),
+            &mut top[0],
+            values_rest,
+            perms_rest,
+            vals,
+            subtrees,
+        )?;
         self.factorised = true;
         Ok(())
     }
@@ -393,7 +455,7 @@ impl FrontalLu {
     /// [`Self::factorize`]). Columns are solved two at a time: the factor is read once per pair.
     pub fn solve_in_place(&self, rhs: &mut [f64], ncols: usize) {
         debug_assert!(self.factorised);
-        let n = self.n;
+        let n = self.plan.n;
         let mut col = 0;
         while col + 2 <= ncols {
             self.solve_columns::<2>(&mut rhs[col * n..(col + 2) * n]);
@@ -406,18 +468,19 @@ impl FrontalLu {
 
     /// Solves for `NC` column-major right-hand sides, interleaved while in the fill-reducing order.
     fn solve_columns<const NC: usize>(&self, rhs: &mut [f64]) {
-        let n = self.n;
+        let plan = &self.plan;
+        let n = plan.n;
         let mut x = vec![[0.0; NC]; n];
-        let mut scratch = vec![[0.0; NC]; self.dense.row.len()];
-        let mut below = vec![[0.0; NC]; self.front_rows];
-        for (new, &old) in self.perm_fwd.iter().enumerate() {
+        let mut scratch = vec![[0.0; NC]; plan.k_max];
+        let mut below = vec![[0.0; NC]; plan.front_rows];
+        for (new, &old) in plan.perm_fwd.iter().enumerate() {
             for c in 0..NC {
                 x[new][c] = rhs[c * n + old as usize];
             }
         }
         self.forward(&mut x, &mut scratch, &mut below);
         self.backward(&mut x, &mut below);
-        for (new, &old) in self.perm_fwd.iter().enumerate() {
+        for (new, &old) in plan.perm_fwd.iter().enumerate() {
             for c in 0..NC {
                 rhs[c * n + old as usize] = x[new][c];
             }
@@ -432,15 +495,17 @@ impl FrontalLu {
         scratch: &mut [[f64; NC]],
         below: &mut [[f64; NC]],
     ) {
-        for &s in &self.order {
+        let plan = &self.plan;
+        for &s in &plan.postorder {
             let s = s as usize;
-            let (b, e) = (self.begin[s] as usize, self.end[s] as usize);
+            let (b, e) = (plan.begin[s] as usize, plan.end[s] as usize);
             let k = e - b;
-            let rows = self.rows(s);
+            let rows = plan.rows(s);
             let m = k + rows.len();
-            let panel = &self.values[self.factor_ptr[s]..self.factor_ptr[s] + m * k];
+            let panel = &self.values[plan.factor_ptr[s]..plan.factor_ptr[s] + m * k];
+            let perm = &self.row_perm[plan.perm_ptr[s] as usize..plan.perm_ptr[s] as usize + k];
             let block = &mut scratch[..k];
-            for (dst, &src) in block.iter_mut().zip(&self.row_perm[b..e]) {
+            for (dst, &src) in block.iter_mut().zip(perm) {
                 *dst = x[b + src as usize];
             }
             x[b..e].copy_from_slice(block);
@@ -477,13 +542,14 @@ impl FrontalLu {
 
     /// `x ← U⁻¹ x` (fill-reducing order); `below` holds the rows below a block, gathered once.
     fn backward<const NC: usize>(&self, x: &mut [[f64; NC]], below: &mut [[f64; NC]]) {
-        for &s in self.order.iter().rev() {
+        let plan = &self.plan;
+        for &s in plan.postorder.iter().rev() {
             let s = s as usize;
-            let (b, e) = (self.begin[s] as usize, self.end[s] as usize);
+            let (b, e) = (plan.begin[s] as usize, plan.end[s] as usize);
             let k = e - b;
-            let rows = self.rows(s);
+            let rows = plan.rows(s);
             let m = k + rows.len();
-            let off = self.factor_ptr[s];
+            let off = plan.factor_ptr[s];
             let panel = &self.values[off..off + m * k];
             let u12 = &self.values[off + m * k..off + m * k + k * rows.len()];
             let below = &mut below[..rows.len()];
@@ -513,6 +579,248 @@ impl FrontalLu {
             }
         }
     }
+}
+
+impl Plan {
+    fn rows(&self, s: usize) -> &[u32] {
+        &self.pattern[self.pattern_ptr[s] as usize..self.pattern_ptr[s + 1] as usize]
+    }
+
+    fn n_rows(&self, s: usize) -> usize {
+        (self.pattern_ptr[s + 1] - self.pattern_ptr[s]) as usize
+    }
+}
+
+/// Eliminates the supernodes of lane `id` in elimination order. Each front is assembled from the original
+/// entries and its children's contribution blocks (from this lane's stack, or from a lane of `done` for the
+/// roots of their subtrees), factorised where its factor is stored (`values` and `row_perm` being this
+/// lane's parts of them), and its own contribution block is left on the lane's stack.
+fn eliminate_lane(
+    plan: &Plan,
+    id: usize,
+    lane: &mut Lane,
+    values: &mut [f64],
+    row_perm: &mut [u32],
+    vals: &[f64],
+    done: &[Lane],
+) -> Result<(), FrontalError> {
+    let Lane {
+        nodes,
+        values: value_range,
+        perms: perm_range,
+        front,
+        dense,
+        stack,
+    } = lane;
+    for &s in &plan.order[nodes.clone()] {
+        let s = s as usize;
+        let (b, e) = (plan.begin[s] as usize, plan.end[s] as usize);
+        let k = e - b;
+        let p = plan.n_rows(s);
+        let m = k + p;
+        // The front is factorised where its factor is stored: the panel [F11; F21] (m × k) and F12 (k × p)
+        // in `values`; F22 (p × p) in `front`, written by the Schur product.
+        let at = plan.factor_ptr[s] - value_range.start;
+        let factor = &mut values[at..at + m * k + k * p];
+        factor.fill(0.0);
+        for &(v, off) in
+            &plan.assembly[plan.assembly_ptr[s] as usize..plan.assembly_ptr[s + 1] as usize]
+        {
+            factor[off as usize] += vals[v as usize];
+        }
+        let (panel, u12) = factor.split_at_mut(m * k);
+        let kids = &plan.children[plan.children_ptr[s] as usize..plan.children_ptr[s + 1] as usize];
+        // Each child's (slots in this front, how many fall in this block, contribution block, size).
+        let child_blocks = || {
+            kids.iter().map(|&c| {
+                let c = c as usize;
+                let pc = plan.n_rows(c);
+                let lane_c = plan.lane_of[c] as usize;
+                let home: &[f64] = if lane_c == id {
+                    stack
+                } else {
+                    &done[lane_c].stack
+                };
+                let start = plan.block_at[c];
+                (
+                    &plan.parent_slot
+                        [plan.pattern_ptr[c] as usize..plan.pattern_ptr[c + 1] as usize],
+                    plan.in_parent_block[c] as usize,
+                    &home[start..start + pc * pc],
+                    pc,
+                )
+            })
+        };
+        // Their columns and rows in this block go into the panel and F12 now, the rest into F22 after the
+        // elimination.
+        for (slots, nb, block, pc) in child_blocks() {
+            for (bcol, &sc) in slots.iter().enumerate() {
+                let src = &block[bcol * pc..(bcol + 1) * pc];
+                let sc = sc as usize;
+                if sc < k {
+                    let dst = &mut panel[sc * m..(sc + 1) * m];
+                    for (&sr, &v) in slots.iter().zip(src) {
+                        dst[sr as usize] += v;
+                    }
+                } else {
+                    let dst = &mut u12[(sc - k) * k..(sc - k + 1) * k];
+                    for (&sr, &v) in slots[..nb].iter().zip(&src[..nb]) {
+                        dst[sr as usize] += v;
+                    }
+                }
+            }
+        }
+
+        let f22 = &mut front[..p * p];
+        let perm_at = plan.perm_ptr[s] as usize - perm_range.start;
+        eliminate(
+            panel,
+            u12,
+            f22,
+            m,
+            k,
+            &mut row_perm[perm_at..perm_at + k],
+            dense,
+        )
+        .map_err(|j| FrontalError::ZeroPivot { column: b + j })?;
+
+        for (slots, nb, block, pc) in child_blocks() {
+            for (bcol, &sc) in slots.iter().enumerate().skip(nb) {
+                let src = &block[bcol * pc + nb..(bcol + 1) * pc];
+                let dst = &mut f22[(sc as usize - k) * p..(sc as usize - k + 1) * p];
+                for (&sr, &v) in slots[nb..].iter().zip(src) {
+                    dst[sr as usize - k] += v;
+                }
+            }
+        }
+        let start = plan.block_at[s];
+        stack[start..start + p * p].copy_from_slice(f22);
+    }
+    Ok(())
+}
+
+/// Flops of eliminating a supernode of `k` columns with `p` rows below it: the panel's LU, `U12` and the
+/// Schur update `L21 U12` (two per multiply-add).
+fn front_flops(k: usize, p: usize) -> f64 {
+    let (k, p) = (k as f64, p as f64);
+    2.0 / 3.0 * k * k * k + 2.0 * k * k * p + 2.0 * k * p * p
+}
+
+/// Groups of whole subtrees of the elimination forest (`children` lists, `postorder`) for `lanes` threads,
+/// with the work (`flops` per supernode) balanced: starting from the roots, the heaviest subtree is cut off
+/// its children (its root left for after the groups) as long as that shortens the critical path, the
+/// heaviest group plus the supernodes left above; subtrees are dealt to groups heaviest first, each to the
+/// lightest group. Empty when a split does not pay (one lane, work below `min_flops`, or a critical path
+/// above [`PARALLEL_MAX_CRITICAL_SHARE`] of the work). Every group lists its roots in postorder.
+fn split_subtrees(
+    postorder: &[u32],
+    children: &[Vec<usize>],
+    flops: &[f64],
+    lanes: usize,
+    min_flops: f64,
+) -> Vec<Vec<usize>> {
+    let ns = flops.len();
+    let total: f64 = flops.iter().sum();
+    if lanes < 2 || total < min_flops || ns < 2 {
+        return Vec::new();
+    }
+    let mut work = flops.to_vec();
+    let mut position = vec![0usize; ns];
+    let mut is_child = vec![false; ns];
+    for (i, &s) in postorder.iter().enumerate() {
+        let s = s as usize;
+        position[s] = i;
+        for &c in &children[s] {
+            work[s] += work[c];
+            is_child[c] = true;
+        }
+    }
+    let deal = |roots: &[usize]| {
+        let mut sorted = roots.to_vec();
+        sorted.sort_by(|&a, &b| work[b].total_cmp(&work[a]).then(a.cmp(&b)));
+        let mut groups = vec![(0.0f64, Vec::new()); lanes];
+        for r in sorted {
+            let lightest = (0..lanes)
+                .min_by(|&a, &b| groups[a].0.total_cmp(&groups[b].0))
+                .expect("two lanes or more");
+            groups[lightest].0 += work[r];
+            groups[lightest].1.push(r);
+        }
+        groups
+    };
+    let mut roots: Vec<usize> = (0..ns).filter(|&s| !is_child[s]).collect();
+    let mut above = 0.0;
+    // (critical path, groups with their work) of the best split so far
+    let mut best = (f64::INFINITY, Vec::new());
+    for _ in 0..=MAX_CUTS {
+        let groups = deal(&roots);
+        let critical = above + groups.iter().map(|g| g.0).fold(0.0, f64::max);
+        if critical < best.0 {
+            best = (critical, groups);
+        }
+        let Some((i, &heaviest)) = roots
+            .iter()
+            .enumerate()
+            .max_by(|a, b| work[*a.1].total_cmp(&work[*b.1]).then(b.1.cmp(a.1)))
+        else {
+            break;
+        };
+        if children[heaviest].is_empty() {
+            break;
+        }
+        above += flops[heaviest];
+        roots.swap_remove(i);
+        roots.extend_from_slice(&children[heaviest]);
+    }
+    let (critical, groups) = best;
+    if critical > PARALLEL_MAX_CRITICAL_SHARE * total {
+        return Vec::new();
+    }
+    groups
+        .into_iter()
+        .map(|(_, mut g)| {
+            g.sort_by_key(|&r| position[r]);
+            g
+        })
+        .filter(|g| !g.is_empty())
+        .collect()
+}
+
+/// The elimination order for subtree `groups` (see [`split_subtrees`]): every group's subtrees in
+/// postorder, group after group, then the supernodes of no group in postorder. Returns it, the lane of every
+/// supernode (its group, or `groups.len()` for the last lane) and every lane's range of the order.
+fn elimination_order(
+    postorder: &[u32],
+    children: &[Vec<usize>],
+    groups: &[Vec<usize>],
+) -> (Vec<u32>, Vec<u32>, Vec<Range<usize>>) {
+    let ns = postorder.len();
+    let last = groups.len() as u32;
+    // A subtree is contiguous in a postorder and ends at its root.
+    let mut size = vec![1usize; ns];
+    let mut position = vec![0usize; ns];
+    for (i, &s) in postorder.iter().enumerate() {
+        let s = s as usize;
+        position[s] = i;
+        size[s] += children[s].iter().map(|&c| size[c]).sum::<usize>();
+    }
+    let mut order = Vec::with_capacity(ns);
+    let mut lane_of = vec![last; ns];
+    let mut ranges = Vec::with_capacity(groups.len() + 1);
+    for (l, roots) in groups.iter().enumerate() {
+        let start = order.len();
+        for &r in roots {
+            for &s in &postorder[position[r] + 1 - size[r]..=position[r]] {
+                order.push(s);
+                lane_of[s as usize] = l as u32;
+            }
+        }
+        ranges.push(start..order.len());
+    }
+    let start = order.len();
+    order.extend(postorder.iter().filter(|&&s| lane_of[s as usize] == last));
+    ranges.push(start..order.len());
+    (order, lane_of, ranges)
 }
 
 /// Supernodes with more columns than this are eliminated by faer's dense (blocked) LU of the diagonal
@@ -851,9 +1159,10 @@ mod tests {
         let (p, v, t) = grid(10, 0.0);
         let mut f = FrontalLu::new(&p, &t).unwrap();
         f.factorize(&v).unwrap();
-        let swapped = (0..f.begin.len()).any(|s| {
-            let (b, e) = (f.begin[s] as usize, f.end[s] as usize);
-            (b..e).any(|i| f.row_perm[i] as usize != i - b)
+        let swapped = (0..f.plan.begin.len()).any(|s| {
+            let k = (f.plan.end[s] - f.plan.begin[s]) as usize;
+            let at = f.plan.perm_ptr[s] as usize;
+            (0..k).any(|i| f.row_perm[at + i] as usize != i)
         });
         assert!(swapped, "no row was swapped");
         let b = rhs(p.n, 1);
@@ -999,7 +1308,7 @@ mod tests {
             })
             .collect();
         let unrelaxed = SymbolicSupernodalParams { relax: None };
-        let f = FrontalLu::with_supernodes(&p, &t, unrelaxed).unwrap();
+        let f = FrontalLu::with_options(&p, &t, unrelaxed, 1, f64::INFINITY).unwrap();
         (p, v, f)
     }
 
@@ -1061,12 +1370,151 @@ mod tests {
         let v: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
         let t: Vec<u32> = (0..n as u32).collect();
         let mut f = FrontalLu::new(&p, &t).unwrap();
-        assert_eq!(f.begin.len(), n);
+        assert_eq!(f.plan.begin.len(), n);
         f.factorize(&v).unwrap();
         let mut x = vec![1.0; n];
         f.solve_in_place(&mut x, 1);
         for (i, x) in x.iter().enumerate() {
             assert!((x * (1.0 + i as f64) - 1.0).abs() < 1e-15);
+        }
+    }
+
+    /// The multifrontal LU of `grid(m, 1.0)` with at most `lanes` lanes, split at any amount of work.
+    fn grid_in_lanes(m: usize, lanes: usize) -> (Pattern, Vec<f64>, FrontalLu) {
+        let (p, v, t) = grid(m, 1.0);
+        let f = FrontalLu::with_options(&p, &t, Default::default(), lanes, 0.0).unwrap();
+        (p, v, f)
+    }
+
+    #[test]
+    fn lanes_give_the_factor_of_one_lane_to_the_bit() {
+        // The lanes change which thread eliminates a front and where the contribution blocks wait, not the
+        // arithmetic: every front adds its children's blocks in the same order. So the factor, and the
+        // solution, are those of one lane exactly, in a pool of two threads or of one.
+        let (p, v, mut one) = grid_in_lanes(120, 1);
+        assert_eq!(one.lanes(), 1);
+        one.factorize(&v).unwrap();
+        let b = rhs(p.n, 2);
+        let mut x_one = b.clone();
+        one.solve_in_place(&mut x_one, 2);
+        assert!(relative_residual(&p, &v, &x_one[..p.n], &b[..p.n]) < 1e-12);
+        for (lanes, threads) in [(2, 2), (3, 2), (2, 1)] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let (_, _, mut f) = grid_in_lanes(120, lanes);
+            assert_eq!(f.lanes(), lanes + 1, "{lanes} lanes asked");
+            pool.install(|| f.factorize(&v)).unwrap();
+            // Laid out in another order: compare supernode by supernode.
+            for s in 0..one.plan.begin.len() {
+                let len = f.plan.rows(s).len();
+                let k = (f.plan.end[s] - f.plan.begin[s]) as usize;
+                let size = (k + len) * k + k * len;
+                let (a, b) = (one.plan.factor_ptr[s], f.plan.factor_ptr[s]);
+                assert!(
+                    one.values[a..a + size] == f.values[b..b + size],
+                    "supernode {s} differs with {lanes} lanes"
+                );
+                let (a, b) = (one.plan.perm_ptr[s] as usize, f.plan.perm_ptr[s] as usize);
+                assert_eq!(one.row_perm[a..a + k], f.row_perm[b..b + k]);
+            }
+            let mut x = b.clone();
+            f.solve_in_place(&mut x, 2);
+            assert!(x == x_one, "solution differs with {lanes} lanes");
+        }
+    }
+
+    #[test]
+    fn every_lane_eliminates_whole_subtrees_before_the_supernodes_above_them() {
+        let (_, _, f) = grid_in_lanes(40, 2);
+        let plan = &f.plan;
+        let ns = plan.begin.len();
+        let mut seen = vec![false; ns];
+        let last = (f.lanes() - 1) as u32;
+        for (l, lane) in f.lanes.iter().enumerate() {
+            assert!(!lane.nodes.is_empty(), "lane {l} is empty");
+            for &s in &plan.order[lane.nodes.clone()] {
+                let s = s as usize;
+                assert_eq!(plan.lane_of[s] as usize, l);
+                let kids = &plan.children
+                    [plan.children_ptr[s] as usize..plan.children_ptr[s + 1] as usize];
+                for &c in kids {
+                    assert!(seen[c as usize], "child {c} after its parent {s}");
+                    // Below the last lane, a child is in its parent's lane.
+                    if plan.lane_of[s] != last {
+                        assert_eq!(plan.lane_of[c as usize], plan.lane_of[s]);
+                    }
+                }
+                seen[s] = true;
+            }
+        }
+        assert!(seen.iter().all(|&v| v), "a supernode in no lane");
+        // The lanes' parts of the factor tile it.
+        let mut at = 0;
+        for lane in &f.lanes {
+            assert_eq!(lane.values.start, at);
+            at = lane.values.end;
+        }
+        assert_eq!(at, f.values.len());
+    }
+
+    #[test]
+    fn subtrees_are_dealt_to_balance_the_critical_path() {
+        // Root 6 (work 1) over 4 (work 2) and 5 (work 1); 4 over 0, 1 (work 3 each); 5 over 2, 3 (work 2
+        // each); 14 in all. Cutting 6 off leaves the subtrees 4 (8) and 5 (5): critical path 1 + 8 = 9.
+        // Cutting 4 too deals 5 | 0 + 1: 3 + 6 = 9, and cutting 5 then 0 + 2 | 1 + 3: 4 + 5 = 9; no
+        // shorter, so the first cut is kept.
+        let children = vec![
+            vec![],
+            vec![],
+            vec![],
+            vec![],
+            vec![0, 1],
+            vec![2, 3],
+            vec![4, 5],
+        ];
+        let flops = [3.0, 3.0, 2.0, 2.0, 2.0, 1.0, 1.0];
+        let tree = postorder(&[Some(4), Some(4), Some(5), Some(5), Some(6), Some(6), None]);
+        let groups = split_subtrees(&tree, &children, &flops, 2, 0.0);
+        assert_eq!(groups, vec![vec![4], vec![5]]);
+        let (order, lane_of, ranges) = elimination_order(&tree, &children, &groups);
+        assert_eq!(order, vec![0, 1, 4, 2, 3, 5, 6]);
+        assert_eq!(lane_of, vec![0, 0, 1, 1, 0, 1, 2]);
+        assert_eq!(ranges, vec![0..3, 3..6, 6..7]);
+        // A chain cannot be split; nor is work below the threshold.
+        let chain = vec![vec![], vec![0], vec![1]];
+        let po = postorder(&[Some(1), Some(2), None]);
+        assert!(split_subtrees(&po, &chain, &[1.0, 1.0, 1.0], 2, 0.0).is_empty());
+        assert!(split_subtrees(&tree, &children, &flops, 2, 100.0).is_empty());
+        assert!(split_subtrees(&tree, &children, &flops, 1, 0.0).is_empty());
+    }
+
+    #[test]
+    fn a_zero_pivot_in_a_lane_is_refused_as_in_one_lane() {
+        // The weak corners are supernodes of their own, in the lanes' subtrees: with lanes as without, the
+        // factorisation is refused at a corner (which one comes first depends on the order).
+        let m = 24;
+        let (p, v, mut serial) = grid_with_weak_corners(m, 0.0);
+        let t: Vec<u32> = (0..p.n)
+            .flat_map(|c| {
+                let p = &p;
+                (p.col_ptr[c]..p.col_ptr[c + 1])
+                    .map(move |k| p.position(c as u32, p.row_idx[k as usize]).unwrap())
+            })
+            .collect();
+        let unrelaxed = SymbolicSupernodalParams { relax: None };
+        let mut split = FrontalLu::with_options(&p, &t, unrelaxed, 2, 0.0).unwrap();
+        assert_eq!(split.lanes(), 3);
+        let corners = [0, m - 1, m * (m - 1), m * m - 1];
+        for f in [&mut serial, &mut split] {
+            match f.factorize(&v) {
+                Err(FrontalError::ZeroPivot { column }) => {
+                    let old = f.plan.perm_fwd[column] as usize;
+                    assert!(corners.contains(&old), "refused at unknown {old}");
+                }
+                other => panic!("{other:?}"),
+            }
         }
     }
 

@@ -18,8 +18,11 @@
 //!   matrix that needs it and kept.
 //!
 //! [`Method::Lu`] forces faer's LU (the reference, and for measurements). Right-hand sides are
-//! column-major blocks, solved in place. Systems below [`PARALLEL_FACTORISATION_MIN_EQUATIONS`] are
-//! factorised and solved on one thread, larger ones on rayon's threads (measured, see the constant).
+//! column-major blocks, solved in place. faer's factorisations: systems below
+//! [`PARALLEL_FACTORISATION_MIN_EQUATIONS`] are factorised and solved on one thread, larger ones on rayon's
+//! threads (measured, see the constant). The multifrontal LU eliminates independent subtrees of its
+//! elimination tree side by side on rayon's threads once the work pays for it
+//! ([`frontal::PARALLEL_ELIMINATION_MIN_FLOPS`]); its factor is the same to the bit either way.
 
 pub mod frontal;
 
@@ -409,6 +412,17 @@ impl LuSolver {
     /// Restores [`Self::lu_fallback`] (see there).
     pub fn set_lu_fallback(&mut self, fallback: bool) {
         self.cholesky_failed = fallback;
+    }
+
+    /// Lanes of the multifrontal LU's numeric factorisation, once it has been analysed (see
+    /// [`FrontalLu::lanes`]).
+    pub fn frontal_lanes(&self) -> Option<usize> {
+        self.frontal.as_ref().map(FrontalLu::lanes)
+    }
+
+    /// Flops of one numeric factorisation by the multifrontal LU, once it has been analysed.
+    pub fn frontal_flops(&self) -> Option<f64> {
+        self.frontal.as_ref().map(FrontalLu::flops)
     }
 
     /// Number of matrices the multifrontal LU refused (a zero pivot inside a supernode, or a solution whose
