@@ -6,7 +6,9 @@
 //! shear-dominated.
 
 use crate::law::gbk::{gbk_tension_damage, GbkParams, GbkState};
+use crate::mesh::LacedMesh;
 use crate::model::{InterfaceLaw, Model};
+use serde::Serialize;
 
 /// A point is cracked once its (effective) tensile strength is exhausted: the interface can no longer carry
 /// tension, a macro-crack in the rock-mechanics sense (its cohesion may remain in compression-shear).
@@ -78,4 +80,184 @@ pub fn centroid_of(model: &Model, ids: &[usize]) -> [f64; 2] {
 /// Midpoint of interface `i` (m).
 pub fn interface_midpoint(model: &Model, i: usize) -> [f64; 2] {
     centroid_of(model, &[i])
+}
+
+/// The axis (0 = x, 1 = y) of the loading platen's motion (the nearer one for an inclined platen), if the
+/// model has a loading platen.
+pub fn loading_axis(model: &Model) -> Option<usize> {
+    let d = model.platens[model.load_platen?].direction;
+    Some(usize::from(d[1].abs() >= d[0].abs()))
+}
+
+/// The main crack of a crack pattern: of the connected sets of cracked interfaces (two interfaces are
+/// connected when their parent edges share a mesh node, so a set is one continuous, possibly branched,
+/// crack line), the one that reaches furthest along the loading axis.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MainCrack {
+    /// The axis it is measured along: `"x"` or `"y"` (the loading platen's direction).
+    pub axis: &'static str,
+    /// Its interfaces (indices into [`LacedMesh::interfaces`], increasing).
+    #[serde(skip)]
+    pub members: Vec<usize>,
+    /// Number of interfaces in it.
+    pub interfaces: usize,
+    /// Extent of its nodes along the axis (m, undeformed coordinates).
+    pub from_m: f64,
+    pub to_m: f64,
+    /// Extent of the specimen along the axis (m): the crack joins the loaded faces as these are approached.
+    pub specimen_from_m: f64,
+    pub specimen_to_m: f64,
+}
+
+impl MainCrack {
+    /// Share of the specimen's extent along the axis that the crack spans, in [0, 1].
+    pub fn span_fraction(&self) -> f64 {
+        (self.to_m - self.from_m) / (self.specimen_to_m - self.specimen_from_m)
+    }
+}
+
+/// The main crack along `axis` (0 = x, 1 = y) of the interfaces flagged `cracked` (one flag per interface of
+/// `mesh`); `None` when none is cracked. Of two sets with the same extent, the one with the lowest interface
+/// index is taken.
+pub fn main_crack(mesh: &LacedMesh, cracked: &[bool], axis: usize) -> Option<MainCrack> {
+    assert_eq!(
+        cracked.len(),
+        mesh.interfaces.len(),
+        "one flag per interface"
+    );
+    let mut coords = vec![[f64::NAN; 2]; mesh.original_nodes];
+    for (copy, &node) in mesh.parent_node.iter().enumerate() {
+        coords[node] = mesh.coords[copy];
+    }
+    let (mut specimen_from, mut specimen_to) = (f64::INFINITY, f64::NEG_INFINITY);
+    for x in &mesh.coords {
+        specimen_from = specimen_from.min(x[axis]);
+        specimen_to = specimen_to.max(x[axis]);
+    }
+    // Union-find over the original nodes, linked by the cracked interfaces' parent edges.
+    let mut root: Vec<usize> = (0..mesh.original_nodes).collect();
+    fn find(root: &mut [usize], mut i: usize) -> usize {
+        while root[i] != i {
+            root[i] = root[root[i]];
+            i = root[i];
+        }
+        i
+    }
+    let ids: Vec<usize> = (0..cracked.len()).filter(|&i| cracked[i]).collect();
+    for &i in &ids {
+        let [p, q] = mesh.interfaces[i].parent_edge;
+        let (rp, rq) = (find(&mut root, p), find(&mut root, q));
+        root[rp] = rq;
+    }
+    // Every set's members and extent, keyed by its root, in order of first member.
+    let mut sets: Vec<(usize, Vec<usize>, f64, f64)> = Vec::new();
+    let mut set_of_root = std::collections::HashMap::new();
+    for &i in &ids {
+        let r = find(&mut root, mesh.interfaces[i].parent_edge[0]);
+        let k = *set_of_root.entry(r).or_insert_with(|| {
+            sets.push((r, Vec::new(), f64::INFINITY, f64::NEG_INFINITY));
+            sets.len() - 1
+        });
+        let set = &mut sets[k];
+        set.1.push(i);
+        for n in mesh.interfaces[i].parent_edge {
+            set.2 = set.2.min(coords[n][axis]);
+            set.3 = set.3.max(coords[n][axis]);
+        }
+    }
+    let mut best: Option<(Vec<usize>, f64, f64)> = None;
+    for (_, members, from, to) in sets {
+        if best.as_ref().is_none_or(|b| to - from > b.2 - b.1) {
+            best = Some((members, from, to));
+        }
+    }
+    best.map(|(members, from, to)| MainCrack {
+        axis: if axis == 0 { "x" } else { "y" },
+        interfaces: members.len(),
+        members,
+        from_m: from,
+        to_m: to,
+        specimen_from_m: specimen_from,
+        specimen_to_m: specimen_to,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::{insert_interfaces, InsertRule, Mesh};
+
+    /// A 3 × 3 grid of unit squares (nodes `j * 4 + i` at (i, j)), each split by its rising diagonal.
+    fn grid() -> LacedMesh {
+        let node = |i: usize, j: usize| j * 4 + i;
+        let mut coords = Vec::new();
+        for j in 0..4 {
+            for i in 0..4 {
+                coords.push([i as f64, j as f64]);
+            }
+        }
+        let mut triangles = Vec::new();
+        for j in 0..3 {
+            for i in 0..3 {
+                let (a, b, c, d) = (
+                    node(i, j),
+                    node(i + 1, j),
+                    node(i + 1, j + 1),
+                    node(i, j + 1),
+                );
+                triangles.push([a, b, c]);
+                triangles.push([a, c, d]);
+            }
+        }
+        let n = triangles.len();
+        let mesh = Mesh {
+            coords,
+            triangles,
+            triangle_region: vec![0; n],
+            regions: vec!["rock".into()],
+            curves: vec![],
+            points: vec![],
+        };
+        insert_interfaces(&mesh, &InsertRule::All).unwrap()
+    }
+
+    /// The interface on the parent edge between original nodes `p` and `q`.
+    fn edge(mesh: &LacedMesh, p: usize, q: usize) -> usize {
+        mesh.interfaces
+            .iter()
+            .position(|f| {
+                let [a, b] = f.parent_edge;
+                (a, b) == (p, q) || (a, b) == (q, p)
+            })
+            .expect("an interior edge")
+    }
+
+    #[test]
+    fn the_main_crack_is_the_connected_set_reaching_furthest_along_the_axis() {
+        let mesh = grid();
+        let mut cracked = vec![false; mesh.interfaces.len()];
+        assert_eq!(main_crack(&mesh, &cracked, 1), None);
+        // A vertical line x = 1 from y = 1 to y = 3 (edges 5–9, 9–13), a separate short one at x = 2
+        // (edge 2–6), and a diagonal touching the first line's bottom node (5–10): one set of three edges
+        // spanning y = 1 … 3, and a set of one spanning 0 … 1.
+        for (p, q) in [(5, 9), (9, 13), (2, 6), (5, 10)] {
+            cracked[edge(&mesh, p, q)] = true;
+        }
+        let c = main_crack(&mesh, &cracked, 1).unwrap();
+        assert_eq!(c.axis, "y");
+        assert_eq!(c.interfaces, 3);
+        assert_eq!((c.from_m, c.to_m), (1.0, 3.0));
+        assert_eq!((c.specimen_from_m, c.specimen_to_m), (0.0, 3.0));
+        assert!((c.span_fraction() - 2.0 / 3.0).abs() < 1e-15);
+        let mut expected = vec![edge(&mesh, 5, 9), edge(&mesh, 9, 13), edge(&mesh, 5, 10)];
+        expected.sort();
+        assert_eq!(c.members, expected);
+        // Along x the same set spans 1 … 2, the single edge 2–6 none: the set is still the main one.
+        let cx = main_crack(&mesh, &cracked, 0).unwrap();
+        assert_eq!((cx.axis, cx.from_m, cx.to_m), ("x", 1.0, 2.0));
+        // Linking the short piece through 6–10 makes one set from y = 0 to 3.
+        cracked[edge(&mesh, 6, 10)] = true;
+        let c = main_crack(&mesh, &cracked, 1).unwrap();
+        assert_eq!((c.interfaces, c.from_m, c.to_m), (5, 0.0, 3.0));
+    }
 }

@@ -233,6 +233,7 @@ pub fn run(case: &Case, options: &RunOptions) -> Result<RunResult, Error> {
     summary.cracked_tension_final = last.cracked_tension;
     summary.cracked_shear_final = last.cracked_shear;
     summary.softening_final = last.softening_interfaces;
+    summary.main_crack_final = writer.main_crack_final();
     summary.first_softening = outcome.first_softening.clone();
     summary.first_full_crack = outcome.first_full_crack.clone();
     summary.mode_switches = outcome

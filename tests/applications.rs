@@ -422,6 +422,53 @@ fn brazilian_main_crack_joins_the_jaws() {
     );
 }
 
+/// The main crack that summary.json reports (`main_crack_final`, from the run's last state) is the one
+/// found here independently from the last VTU's `mode` field: the same interfaces and extent along y.
+#[test]
+fn brazilian_summary_reports_the_main_crack_of_the_last_vtu() {
+    let r = &runs().brazilian;
+    let mesh = &r.result.model.mesh;
+    let last = r.result.outcome.records.last().expect("records");
+    let modes = interface_modes(r, last.step);
+    let cracked: Vec<usize> = (0..modes.len())
+        .filter(|&i| modes[i].abs() == 2.0)
+        .collect();
+    let xy = original_coords(mesh);
+    let span = |c: &Vec<usize>| {
+        c.iter()
+            .flat_map(|&i| mesh.interfaces[i].parent_edge.map(|n| xy[n][1]))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), y| {
+                (lo.min(y), hi.max(y))
+            })
+    };
+    let components = crack_components(mesh, &cracked);
+    let longest = components
+        .iter()
+        .map(|c| (span(c), c.len()))
+        .max_by(|a, b| (a.0 .1 - a.0 .0).total_cmp(&(b.0 .1 - b.0 .0)))
+        .expect("no fully cracked interface at the last step");
+    let reported = r
+        .result
+        .summary
+        .main_crack_final
+        .as_ref()
+        .expect("summary.json has no main crack");
+    eprintln!("brazilian: main crack {reported:?}; from the VTU {longest:?}");
+    assert_eq!(reported.axis, "y");
+    assert_eq!(reported.interfaces, longest.1);
+    assert_eq!((reported.from_m, reported.to_m), longest.0);
+    let (d, _) = specimen_size(&r.case, &r.result.model);
+    assert!((reported.specimen_to_m - reported.specimen_from_m - d).abs() < 1e-3 * d);
+    let json: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(r.dir().join("summary.json")).expect("summary.json"),
+    )
+    .expect("summary.json is JSON");
+    assert_eq!(
+        json["main_crack_final"]["interfaces"].as_u64(),
+        Some(reported.interfaces as u64)
+    );
+}
+
 #[test]
 fn brazilian_energy_balance_holds_at_every_step() {
     let r = &runs().brazilian;

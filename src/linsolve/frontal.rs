@@ -16,7 +16,7 @@
 //! them to as many *lanes* as rayon has threads, balancing the work (flops) of the lanes; each lane
 //! eliminates its subtrees in postorder with its own frontal workspace and stack of contribution blocks,
 //! the lanes side by side, then a last lane eliminates the supernodes above them (the top separators, a
-//! sixth of the work on the default disc). Each front still adds its children's contributions in the same
+//! 13 % of the work on the default disc). Each front still adds its children's contributions in the same
 //! order, so the factor is the same to the bit with any number of lanes; the solves run in the one-lane
 //! postorder, so the solution is too.
 //!

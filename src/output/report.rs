@@ -95,6 +95,19 @@ pub fn final_report(r: &RunResult) -> String {
         s.cracked_shear_final,
         s.softening_final
     );
+    if let Some(c) = &s.main_crack_final {
+        let _ = writeln!(
+            t,
+            "  main crack  {} fully cracked interfaces, {} = {:.2} … {:.2} mm ({:.0} % of the specimen's {:.2} … {:.2} mm)",
+            c.interfaces,
+            c.axis,
+            1e3 * c.from_m,
+            1e3 * c.to_m,
+            100.0 * c.span_fraction(),
+            1e3 * c.specimen_from_m,
+            1e3 * c.specimen_to_m
+        );
+    }
     let _ = writeln!(
         t,
         "  energy      W = {:.4e} J, stored {:.4e} J, dissipated {:.4e} J, imbalance {:.2e} (max {:.2e})",

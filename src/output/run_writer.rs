@@ -8,7 +8,7 @@
 //! (cumulative dissipated energy per unit interface area, J/m²).
 
 use crate::case::{Case, TestKind, VtuEncoding};
-use crate::cracks::{interface_damage, interface_mode};
+use crate::cracks::{interface_damage, interface_mode, loading_axis, main_crack, MainCrack};
 use crate::law::gbk::GbkState;
 use crate::model::Model;
 use crate::output::csv::write_path_csv;
@@ -35,6 +35,17 @@ struct Snapshot {
     dissipation: Vec<f64>,
     stresses: Vec<[f64; 3]>,
     modes: Vec<f64>,
+}
+
+/// The main crack of a snapshot (its interfaces with mode ±2).
+fn main_crack_of(model: &Model, s: &Snapshot) -> Option<MainCrack> {
+    let cracked: Vec<bool> = s.modes.iter().map(|m| m.abs() == 2.0).collect();
+    main_crack(&model.mesh, &cracked, loading_axis(model)?)
+}
+
+/// A length in m as mm with one decimal.
+fn fmt_mm(v: f64) -> String {
+    format!("{:.1}", 1e3 * v)
 }
 
 /// Writes outputs as the path advances; see the module documentation.
@@ -250,6 +261,12 @@ impl<'m> RunWriter<'m> {
         Ok(())
     }
 
+    /// The main crack of the last step written ([`crate::cracks::main_crack`] along the loading platen's
+    /// axis), if the model has a loading platen and a cracked interface.
+    pub fn main_crack_final(&self) -> Option<MainCrack> {
+        main_crack_of(self.model, self.last.as_ref()?)
+    }
+
     fn draw_figures(&self, outcome: &PathOutcome) -> Result<(), plot::PlotError> {
         let r = &outcome.records;
         if r.len() < 2 {
@@ -377,8 +394,20 @@ impl<'m> RunWriter<'m> {
                     Some(([(a[0], a[1]), (b[0], b[1])], kind))
                 })
                 .collect();
+            let main = match main_crack_of(self.model, s) {
+                Some(c) => format!(
+                    "; main crack {} … {} mm in {}",
+                    fmt_mm(c.from_m),
+                    fmt_mm(c.to_m),
+                    c.axis
+                ),
+                None => String::new(),
+            };
             let spec = CrackPatternSpec {
-                title: format!("{}: cracks {label} (step {})", self.model.name, s.step),
+                title: format!(
+                    "{}: cracks {label} (step {}){main}",
+                    self.model.name, s.step
+                ),
                 outline: self.outline.clone(),
                 cracks,
                 size: (1000, 1000),

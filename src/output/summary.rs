@@ -3,6 +3,7 @@
 //! Written at the start with `status = "running"` and rewritten at the end, atomically, so a crashed run never
 //! leaves a summary that looks complete.
 
+use crate::cracks::MainCrack;
 use crate::output::atomic::write_atomic;
 use crate::solver::path::FirstCrack;
 use serde::Serialize;
@@ -83,6 +84,9 @@ pub struct Summary {
     pub cracked_tension_final: usize,
     pub cracked_shear_final: usize,
     pub softening_final: usize,
+    /// The main crack at the end: the connected set of fully cracked interfaces reaching furthest along
+    /// the loading platen's axis, with its extent and the specimen's (`cracks::main_crack`).
+    pub main_crack_final: Option<MainCrack>,
     pub first_softening: Option<FirstCrack>,
     pub first_full_crack: Option<FirstCrack>,
     /// Automatic mode switches `(step, from, to)`.
