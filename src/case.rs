@@ -551,6 +551,11 @@ pub struct StopSpec {
     /// Stop when |platen displacement| exceeds this value (m).
     #[serde(default)]
     pub displacement_limit: Option<f64>,
+    /// Stop once the main crack (`cracks::main_crack`: connected fully cracked interfaces, along the
+    /// loading platen's axis) spans at least this fraction of the specimen, in (0, 1]: the specimen has
+    /// split. Needs `control.platen`.
+    #[serde(default)]
+    pub crack_span: Option<f64>,
     /// Maximum number of converged steps.
     #[serde(default = "default_max_steps")]
     pub max_steps: usize,
@@ -566,6 +571,7 @@ impl Default for StopSpec {
             load_fraction: None,
             monitor_limit: None,
             displacement_limit: None,
+            crack_span: None,
             max_steps: default_max_steps(),
         }
     }
@@ -909,6 +915,17 @@ impl Case {
                 return Err(
                     self.invalid("stop.load_fraction", format!("must lie in [0, 1), got {f}"))
                 );
+            }
+        }
+        if let Some(f) = self.stop.crack_span {
+            if !(f > 0.0 && f <= 1.0) {
+                return Err(self.invalid("stop.crack_span", format!("must lie in (0, 1], got {f}")));
+            }
+            if c.platen.is_none() {
+                return Err(self.invalid(
+                    "stop.crack_span",
+                    "is measured along the loading platen's axis: set control.platen",
+                ));
             }
         }
         if self.stop.max_steps == 0 {

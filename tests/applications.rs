@@ -36,7 +36,10 @@
 //! Status (this commit; #[ignore]d with the reason, run with --ignored): three tests fail.
 //! - `brazilian_main_crack_joins_the_jaws`: at the 20 % stop 10 interfaces are fully cracked, in 2
 //!   connected sets; the longest runs from −0.07 R to 0.91 R: the crack reaches the top jaw, and the lower
-//!   half of the diameter has softened along the same line but is not fully cracked.
+//!   half of the diameter has softened along the same line but is not fully cracked. The disc of SR1 is
+//!   ductile at this size (E GfI/σt0² = R); past the 20 % stop the crack joins both jaws, which
+//!   tests/brazilian_default.rs checks on the committed mesh with `cases/brazilian_split.toml` (−0.76 R to
+//!   0.96 R at 1.9 % of the peak).
 //! - `ucs_post_peak_is_traced_to_20_percent_of_the_peak`: the coarse UCS (without relaxation) stops at step
 //!   320 at 43.8 % of the peak ("could not be completed by any control mode").
 //! - `ucs_tension_cracks_dominate_before_the_peak`: no interface is fully cracked at the peak (0 against 0);
@@ -186,55 +189,10 @@ fn assert_post_peak_traced(name: &str, r: &Coarse) {
     );
 }
 
-/// Cell array `name` (one component, Float64) of a raw-appended VTU written by czfem: every cell, triangles
-/// first, then the interface quads in interface order.
-fn vtu_cell_array(path: &Path, name: &str) -> Vec<f64> {
-    let bytes =
-        std::fs::read(path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
-    let find = |hay: &[u8], needle: &[u8], from: usize| {
-        hay[from..]
-            .windows(needle.len())
-            .position(|w| w == needle)
-            .map(|p| p + from)
-    };
-    let appended = find(&bytes, b"<AppendedData encoding=\"raw\">", 0)
-        .unwrap_or_else(|| panic!("{}: no raw appended data", path.display()));
-    let header = std::str::from_utf8(&bytes[..appended]).expect("XML header is UTF-8");
-    let element = header
-        .lines()
-        .find(|l| l.contains(&format!("Name=\"{name}\"")))
-        .unwrap_or_else(|| panic!("{}: no array `{name}`", path.display()));
-    assert!(
-        element.contains("type=\"Float64\"") && element.contains("NumberOfComponents=\"1\""),
-        "{}: `{name}` is not a one-component Float64 array: {element}",
-        path.display()
-    );
-    let offset: usize = element
-        .split("offset=\"")
-        .nth(1)
-        .and_then(|r| r.split('"').next())
-        .and_then(|v| v.parse().ok())
-        .unwrap_or_else(|| panic!("{}: no offset in {element}", path.display()));
-    let cells: usize = header
-        .split("NumberOfCells=\"")
-        .nth(1)
-        .and_then(|r| r.split('"').next())
-        .and_then(|v| v.parse().ok())
-        .unwrap_or_else(|| panic!("{}: no NumberOfCells", path.display()));
-    let underscore = find(&bytes, b"_", appended).expect("appended data marker") + 1;
-    let start = underscore + offset;
-    let len = u64::from_le_bytes(bytes[start..start + 8].try_into().unwrap()) as usize;
-    assert_eq!(len, 8 * cells, "{}: `{name}` byte count", path.display());
-    bytes[start + 8..start + 8 + len]
-        .chunks_exact(8)
-        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
-        .collect()
-}
-
 /// The `mode` code (0, ±1, ±2) of every interface at `step`, from the run's VTU.
 fn interface_modes(r: &Coarse, step: usize) -> Vec<f64> {
     let mesh = &r.result.model.mesh;
-    let all = vtu_cell_array(&r.dir().join(step_file_name(step)), "mode");
+    let all = common::vtu_cell_array(&r.dir().join(step_file_name(step)), "mode");
     assert_eq!(all.len(), mesh.triangles.len() + mesh.interfaces.len());
     all[mesh.triangles.len()..].to_vec()
 }

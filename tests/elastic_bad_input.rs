@@ -180,6 +180,14 @@ const EXPECTED: &[(&str, &[&str])] = &[
         &["`control.monitor`", "indirect control needs a monitor"],
     ),
     (
+        "crack_span_above_one",
+        &["`stop.crack_span`", "must lie in (0, 1], got 1.5"],
+    ),
+    (
+        "crack_span_without_platen",
+        &["`stop.crack_span`", "set control.platen"],
+    ),
+    (
         "toml_syntax",
         &["TOML parse error at line 39", "invalid array"],
     ),

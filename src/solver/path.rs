@@ -16,7 +16,10 @@
 use super::control::{Constraint, Mode};
 use super::newton::{Converged, NewtonFailure, NewtonSettings, Relaxation, State, System};
 use crate::case::{ControlMode, ControlSpec, StopSpec};
-use crate::cracks::{centroid_of, crack_counts, interface_midpoint, interface_mode};
+use crate::cracks::{
+    centroid_of, crack_counts, interface_midpoint, interface_mode, loading_axis, main_crack,
+    point_cracked,
+};
 use crate::law::gbk::{gbk_elastic, gbk_yield, GbkState, Regime};
 use crate::model::{DofSlot, InterfaceLaw, Model};
 use nalgebra::Vector2;
@@ -1456,6 +1459,27 @@ impl<'m, 'o> Runner<'m, 'o> {
         if let Some(l) = self.stop.displacement_limit {
             if rec.platen_disp_m.abs() >= l {
                 return Some(format!("platen displacement reached {l:e} m"));
+            }
+        }
+        if let (Some(f), Some(axis)) = (self.stop.crack_span, loading_axis(self.model)) {
+            let cracked: Vec<bool> = self
+                .committed
+                .iter()
+                .zip(&self.model.laws)
+                .map(|(q, law)| match law {
+                    InterfaceLaw::Gbk(p) => point_cracked(p, &q[0]) && point_cracked(p, &q[1]),
+                    InterfaceLaw::Elastic { .. } => false,
+                })
+                .collect();
+            if let Some(c) = main_crack(&self.model.mesh, &cracked, axis) {
+                if c.span_fraction() >= f {
+                    return Some(format!(
+                        "the main crack spans {:.0} % of the specimen along {} (limit {:.0} %)",
+                        100.0 * c.span_fraction(),
+                        c.axis,
+                        100.0 * f
+                    ));
+                }
             }
         }
         None

@@ -402,3 +402,48 @@ pub fn without_and_with<T: Send>(run: impl Fn(bool) -> T + Sync) -> (T, T) {
         (a.join().expect("run"), b.join().expect("run"))
     })
 }
+
+/// Cell array `name` (one component, Float64) of a raw-appended VTU written by czfem: every cell, triangles
+/// first, then the interface quads in interface order.
+pub fn vtu_cell_array(path: &Path, name: &str) -> Vec<f64> {
+    let bytes =
+        std::fs::read(path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+    let find = |hay: &[u8], needle: &[u8], from: usize| {
+        hay[from..]
+            .windows(needle.len())
+            .position(|w| w == needle)
+            .map(|p| p + from)
+    };
+    let appended = find(&bytes, b"<AppendedData encoding=\"raw\">", 0)
+        .unwrap_or_else(|| panic!("{}: no raw appended data", path.display()));
+    let header = std::str::from_utf8(&bytes[..appended]).expect("XML header is UTF-8");
+    let element = header
+        .lines()
+        .find(|l| l.contains(&format!("Name=\"{name}\"")))
+        .unwrap_or_else(|| panic!("{}: no array `{name}`", path.display()));
+    assert!(
+        element.contains("type=\"Float64\"") && element.contains("NumberOfComponents=\"1\""),
+        "{}: `{name}` is not a one-component Float64 array: {element}",
+        path.display()
+    );
+    let offset: usize = element
+        .split("offset=\"")
+        .nth(1)
+        .and_then(|r| r.split('"').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("{}: no offset in {element}", path.display()));
+    let cells: usize = header
+        .split("NumberOfCells=\"")
+        .nth(1)
+        .and_then(|r| r.split('"').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("{}: no NumberOfCells", path.display()));
+    let underscore = find(&bytes, b"_", appended).expect("appended data marker") + 1;
+    let start = underscore + offset;
+    let len = u64::from_le_bytes(bytes[start..start + 8].try_into().unwrap()) as usize;
+    assert_eq!(len, 8 * cells, "{}: `{name}` byte count", path.display());
+    bytes[start + 8..start + 8 + len]
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+        .collect()
+}
