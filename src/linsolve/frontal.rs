@@ -1084,14 +1084,18 @@ mod tests {
                 sum + 0.5
             };
         }
-        let t = (0..n)
+        let t = transpose_positions(&p);
+        (p, v, t)
+    }
+
+    /// Position of entry `(c, r)` for every entry `(r, c)` of a symmetric pattern, in entry order.
+    fn transpose_positions(p: &Pattern) -> Vec<u32> {
+        (0..p.n)
             .flat_map(|c| {
-                let p = &p;
                 (p.col_ptr[c]..p.col_ptr[c + 1])
                     .map(move |k| p.position(c as u32, p.row_idx[k as usize]).unwrap())
             })
-            .collect();
-        (p, v, t)
+            .collect()
     }
 
     fn relative_residual(p: &Pattern, v: &[f64], x: &[f64], b: &[f64]) -> f64 {
@@ -1300,13 +1304,7 @@ mod tests {
                 };
             }
         }
-        let t: Vec<u32> = (0..n)
-            .flat_map(|c| {
-                let p = &p;
-                (p.col_ptr[c]..p.col_ptr[c + 1])
-                    .map(move |k| p.position(c as u32, p.row_idx[k as usize]).unwrap())
-            })
-            .collect();
+        let t = transpose_positions(&p);
         let unrelaxed = SymbolicSupernodalParams { relax: None };
         let f = FrontalLu::with_options(&p, &t, unrelaxed, 1, f64::INFINITY).unwrap();
         (p, v, f)
@@ -1496,13 +1494,7 @@ mod tests {
         // factorisation is refused at a corner (which one comes first depends on the order).
         let m = 24;
         let (p, v, mut serial) = grid_with_weak_corners(m, 0.0);
-        let t: Vec<u32> = (0..p.n)
-            .flat_map(|c| {
-                let p = &p;
-                (p.col_ptr[c]..p.col_ptr[c + 1])
-                    .map(move |k| p.position(c as u32, p.row_idx[k as usize]).unwrap())
-            })
-            .collect();
+        let t = transpose_positions(&p);
         let unrelaxed = SymbolicSupernodalParams { relax: None };
         let mut split = FrontalLu::with_options(&p, &t, unrelaxed, 2, 0.0).unwrap();
         assert_eq!(split.lanes(), 3);

@@ -426,17 +426,18 @@ pub fn vtu_cell_array(path: &Path, name: &str) -> Vec<f64> {
         "{}: `{name}` is not a one-component Float64 array: {element}",
         path.display()
     );
-    let offset: usize = element
-        .split("offset=\"")
-        .nth(1)
-        .and_then(|r| r.split('"').next())
-        .and_then(|v| v.parse().ok())
+    // The whole-number value of the first `key="…"` attribute in `text`.
+    let attribute = |text: &str, key: &str| -> Option<usize> {
+        text.split(&format!("{key}=\""))
+            .nth(1)?
+            .split('"')
+            .next()?
+            .parse()
+            .ok()
+    };
+    let offset = attribute(element, "offset")
         .unwrap_or_else(|| panic!("{}: no offset in {element}", path.display()));
-    let cells: usize = header
-        .split("NumberOfCells=\"")
-        .nth(1)
-        .and_then(|r| r.split('"').next())
-        .and_then(|v| v.parse().ok())
+    let cells = attribute(header, "NumberOfCells")
         .unwrap_or_else(|| panic!("{}: no NumberOfCells", path.display()));
     let underscore = find(&bytes, b"_", appended).expect("appended data marker") + 1;
     let start = underscore + offset;
