@@ -38,8 +38,9 @@
 //!   connected sets; the longest runs from −0.07 R to 0.91 R: the crack reaches the top jaw, and the lower
 //!   half of the diameter has softened along the same line but is not fully cracked. The disc of SR1 is
 //!   ductile at this size (E GfI/σt0² = R); past the 20 % stop the crack joins both jaws, which
-//!   tests/brazilian_default.rs checks on the committed mesh with `cases/brazilian_split.toml` (−0.76 R to
-//!   0.96 R at 1.9 % of the peak).
+//!   `cases/brazilian_split.toml` shows: tests/stop_rules.rs checks these criteria on it at h = 4 mm
+//!   (−0.91 R to 0.88 R) and tests/brazilian_default.rs the jaws on the committed mesh (−0.76 R to 0.96 R
+//!   at 1.9 % of the peak).
 //! - `ucs_post_peak_is_traced_to_20_percent_of_the_peak`: the coarse UCS (without relaxation) stops at step
 //!   320 at 43.8 % of the peak ("could not be completed by any control mode").
 //! - `ucs_tension_cracks_dominate_before_the_peak`: no interface is fully cracked at the peak (0 against 0);
@@ -309,7 +310,7 @@ fn brazilian_first_full_cracks_lie_in_the_central_third() {
 /// y ≤ −0.75 R (the crack may stop short of the jaws by their compressed wedges, h = 4 mm ≈ 0.16 R), and
 /// whose interfaces within |y| ≤ R/2 all lie within |x| < R/5: a diametral split, not edge spalling.
 #[test]
-#[ignore = "known, issue 6 open: at the 20 % stop 10 interfaces are fully cracked, in 2 sets; the longest runs from -0.07 R to 0.91 R (it reaches the top jaw; the lower half of the diameter has softened, not fully cracked); run with --ignored"]
+#[ignore = "known: at the 20 % stop 10 interfaces are fully cracked, in 2 sets; the longest runs from -0.07 R to 0.91 R (it reaches the top jaw; the lower half of the diameter has softened, not fully cracked). Run on to the split, the disc passes these checks: tests/stop_rules.rs (h = 4 mm) and tests/brazilian_default.rs (1 mm); run with --ignored"]
 fn brazilian_main_crack_joins_the_jaws() {
     let r = &runs().brazilian;
     let mesh = &r.result.model.mesh;
