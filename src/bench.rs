@@ -139,7 +139,8 @@ pub struct BenchRow {
     pub unsymmetric_numeric_s: f64,
     pub unsymmetric_solve_s: f64,
     /// Lanes of the multifrontal LU (1: one thread; more: subtrees eliminated side by side on rayon's
-    /// threads, then the supernodes above them), and the same numeric factorisation on one lane.
+    /// threads, then the supernodes above them), and the same numeric factorisation analysed and run in a
+    /// one-thread pool (one lane; with `Method::Lu`, faer's LU on one thread).
     pub lanes: usize,
     pub unsymmetric_numeric_one_lane_s: f64,
     /// Flops of one multifrontal factorisation (0 when none was made).

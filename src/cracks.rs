@@ -16,6 +16,14 @@ pub fn point_cracked(p: &GbkParams, q: &GbkState) -> bool {
     gbk_tension_damage(p, q) >= 1.0 - 1e-9
 }
 
+/// Whether interface `i` is cracked: a GBK interface with both points cracked ([`point_cracked`]).
+pub fn interface_cracked(model: &Model, i: usize, q: &[GbkState; 2]) -> bool {
+    match &model.laws[i] {
+        InterfaceLaw::Gbk(p) => point_cracked(p, &q[0]) && point_cracked(p, &q[1]),
+        InterfaceLaw::Elastic { .. } => false,
+    }
+}
+
 /// Crack counts `(cracked tension, cracked shear, softening)` of a set of point states.
 pub fn crack_counts(model: &Model, committed: &[[GbkState; 2]]) -> (usize, usize, usize) {
     let (mut tension, mut shear, mut softening) = (0, 0, 0);
@@ -119,6 +127,9 @@ impl MainCrack {
 /// The main crack along `axis` (0 = x, 1 = y) of the interfaces flagged `cracked` (one flag per interface of
 /// `mesh`); `None` when none is cracked. Of two sets with the same extent, the one with the lowest interface
 /// index is taken.
+///
+/// # Panics
+/// If `cracked` does not have one flag per interface (a caller's error, not an input's).
 pub fn main_crack(mesh: &LacedMesh, cracked: &[bool], axis: usize) -> Option<MainCrack> {
     assert_eq!(
         cracked.len(),
@@ -149,24 +160,24 @@ pub fn main_crack(mesh: &LacedMesh, cracked: &[bool], axis: usize) -> Option<Mai
         let (rp, rq) = (find(&mut root, p), find(&mut root, q));
         root[rp] = rq;
     }
-    // Every set's members and extent, keyed by its root, in order of first member.
-    let mut sets: Vec<(usize, Vec<usize>, f64, f64)> = Vec::new();
+    // Every set's (members, extent from, to), in order of first member.
+    let mut sets: Vec<(Vec<usize>, f64, f64)> = Vec::new();
     let mut set_of_root = std::collections::HashMap::new();
     for &i in &ids {
         let r = find(&mut root, mesh.interfaces[i].parent_edge[0]);
         let k = *set_of_root.entry(r).or_insert_with(|| {
-            sets.push((r, Vec::new(), f64::INFINITY, f64::NEG_INFINITY));
+            sets.push((Vec::new(), f64::INFINITY, f64::NEG_INFINITY));
             sets.len() - 1
         });
         let set = &mut sets[k];
-        set.1.push(i);
+        set.0.push(i);
         for n in mesh.interfaces[i].parent_edge {
-            set.2 = set.2.min(coords[n][axis]);
-            set.3 = set.3.max(coords[n][axis]);
+            set.1 = set.1.min(coords[n][axis]);
+            set.2 = set.2.max(coords[n][axis]);
         }
     }
     let mut best: Option<(Vec<usize>, f64, f64)> = None;
-    for (_, members, from, to) in sets {
+    for (members, from, to) in sets {
         if best.as_ref().is_none_or(|b| to - from > b.2 - b.1) {
             best = Some((members, from, to));
         }

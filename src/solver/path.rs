@@ -17,8 +17,8 @@ use super::control::{Constraint, Mode};
 use super::newton::{Converged, NewtonFailure, NewtonSettings, Relaxation, State, System};
 use crate::case::{ControlMode, ControlSpec, StopSpec};
 use crate::cracks::{
-    centroid_of, crack_counts, interface_midpoint, interface_mode, loading_axis, main_crack,
-    point_cracked,
+    centroid_of, crack_counts, interface_cracked, interface_midpoint, interface_mode, loading_axis,
+    main_crack,
 };
 use crate::law::gbk::{gbk_elastic, gbk_yield, GbkState, Regime};
 use crate::model::{DofSlot, InterfaceLaw, Model};
@@ -1462,14 +1462,8 @@ impl<'m, 'o> Runner<'m, 'o> {
             }
         }
         if let (Some(f), Some(axis)) = (self.stop.crack_span, loading_axis(self.model)) {
-            let cracked: Vec<bool> = self
-                .committed
-                .iter()
-                .zip(&self.model.laws)
-                .map(|(q, law)| match law {
-                    InterfaceLaw::Gbk(p) => point_cracked(p, &q[0]) && point_cracked(p, &q[1]),
-                    InterfaceLaw::Elastic { .. } => false,
-                })
+            let cracked: Vec<bool> = (0..self.committed.len())
+                .map(|i| interface_cracked(self.model, i, &self.committed[i]))
                 .collect();
             if let Some(c) = main_crack(&self.model.mesh, &cracked, axis) {
                 if c.span_fraction() >= f {
