@@ -1,11 +1,13 @@
-//! VTU files read back by meshio (tests/meshio_check.py) for all three encodings, and the PVD collection.
+//! VTU files read back by meshio (tests/meshio_check.py) for all three encodings (field, point and cell
+//! data), and the PVD collection.
 //!
 //! Needs `python3` with meshio and numpy; without them the test fails and says `pip install meshio`.
 
 use czfem::mesh::{insert_interfaces, read_msh, InsertRule, LacedMesh};
 use czfem::output::pvd::{step_file_name, PvdWriter};
 use czfem::output::vtu::{
-    interface_quads, write_mesh_vtu, write_vtu, CellArray, Encoding, PointArray, Values, VtuGrid,
+    interface_quads, write_mesh_vtu, write_vtu_with_fields, CellArray, Encoding, FieldArray,
+    PointArray, Values, VtuGrid,
 };
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
@@ -60,10 +62,18 @@ fn dtype(v: &Values) -> &'static str {
 fn case(
     files: &[PathBuf],
     grid: &VtuGrid<'_>,
+    field_data: &[FieldArray],
     point_data: &[PointArray],
     cell_data: &[CellArray],
 ) -> Value {
     let (nt, nq) = (grid.triangles.len(), grid.quads.len());
+    let mut fd = serde_json::Map::new();
+    for a in field_data {
+        fd.insert(
+            a.name.clone(),
+            json!({"dtype": dtype(&a.values), "values": expected_values(&a.values, 1)}),
+        );
+    }
     let mut pd = serde_json::Map::new();
     for a in point_data {
         pd.insert(
@@ -91,6 +101,7 @@ fn case(
         "files": files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(),
         "points": grid.points.iter().map(|p| json!([p[0], p[1], 0.0])).collect::<Vec<_>>(),
         "cells": {"triangle": grid.triangles, "quad": grid.quads},
+        "field_data": fd,
         "point_data": pd,
         "cell_data": cd,
     })
@@ -118,6 +129,7 @@ fn write_all_encodings(
     dir: &Path,
     stem: &str,
     grid: &VtuGrid<'_>,
+    field_data: &[FieldArray],
     point_data: &[PointArray],
     cell_data: &[CellArray],
 ) -> Vec<PathBuf> {
@@ -129,7 +141,7 @@ fn write_all_encodings(
     .iter()
     .map(|(enc, tag)| {
         let p = dir.join(format!("{stem}_{tag}.vtu"));
-        write_vtu(&p, grid, point_data, cell_data, *enc).unwrap();
+        write_vtu_with_fields(&p, grid, field_data, point_data, cell_data, *enc).unwrap();
         p
     })
     .collect()
@@ -208,11 +220,24 @@ fn meshio_reads_back_every_encoding() {
             Some((0..nq).map(|i| (i % 3) as i32 - 1).collect()),
         ),
     ];
-    let files = write_all_encodings(dir.path(), "full", &grid, &point_data, &cell_data);
+    let field_data = [
+        FieldArray::int("step", &[17]),
+        FieldArray::int("relaxation", &[1]),
+        FieldArray::float("load_N", &[-3808.946378379985]),
+        FieldArray::float("pair", &[f64::NAN, 1e-300]),
+    ];
+    let files = write_all_encodings(
+        dir.path(),
+        "full",
+        &grid,
+        &field_data,
+        &point_data,
+        &cell_data,
+    );
     let full = dir.path().join("full.json");
     std::fs::write(
         &full,
-        case(&files, &grid, &point_data, &cell_data).to_string(),
+        case(&files, &grid, &field_data, &point_data, &cell_data).to_string(),
     )
     .unwrap();
 
@@ -249,7 +274,7 @@ fn meshio_reads_back_every_encoding() {
     let mesh_case = dir.path().join("mesh.json");
     std::fs::write(
         &mesh_case,
-        case(&[mesh_file], &grid, &mesh_points, &mesh_arrays).to_string(),
+        case(&[mesh_file], &grid, &[], &mesh_points, &mesh_arrays).to_string(),
     )
     .unwrap();
 
@@ -267,16 +292,21 @@ fn meshio_reads_back_every_encoding() {
         Some(vec![2.0; plain.triangles.len()]),
         None,
     )];
-    let files2 = write_all_encodings(dir.path(), "plain", &grid2, &[], &cells2);
+    let files2 = write_all_encodings(dir.path(), "plain", &grid2, &[], &[], &cells2);
     let plain_case = dir.path().join("plain.json");
-    std::fs::write(&plain_case, case(&files2, &grid2, &[], &cells2).to_string()).unwrap();
+    std::fs::write(
+        &plain_case,
+        case(&files2, &grid2, &[], &[], &cells2).to_string(),
+    )
+    .unwrap();
 
     meshio_check(&[full, mesh_case, plain_case]);
 }
 
 #[test]
 fn the_check_detects_a_wrong_value() {
-    // Guard against a checker that always passes: a case that disagrees with the file must fail.
+    // Guard against a checker that always passes: a case that disagrees with the file (a cell array and a
+    // field array) must fail, naming both.
     let dir = tempfile::tempdir().unwrap();
     let mesh = laced("meshes/single_interface.msh", InsertRule::All);
     let quads = interface_quads(&mesh);
@@ -298,9 +328,28 @@ fn the_check_detects_a_wrong_value() {
         Some(vec![0.25; quads.len()]),
     )];
     let file = dir.path().join("d.vtu");
-    write_vtu(&file, &grid, &[], &written, Encoding::AppendedRaw).unwrap();
+    write_vtu_with_fields(
+        &file,
+        &grid,
+        &[FieldArray::int("step", &[3])],
+        &[],
+        &written,
+        Encoding::AppendedRaw,
+    )
+    .unwrap();
     let c = dir.path().join("wrong.json");
-    std::fs::write(&c, case(&[file], &grid, &[], &claimed).to_string()).unwrap();
+    std::fs::write(
+        &c,
+        case(
+            &[file],
+            &grid,
+            &[FieldArray::int("step", &[4])],
+            &[],
+            &claimed,
+        )
+        .to_string(),
+    )
+    .unwrap();
     let out = Command::new("python3")
         .arg(root().join("tests/meshio_check.py"))
         .arg(&c)
@@ -312,7 +361,9 @@ fn the_check_detects_a_wrong_value() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert!(String::from_utf8_lossy(&out.stderr).contains("damage"));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("damage"), "{stderr}");
+    assert!(stderr.contains("field data step"), "{stderr}");
 }
 
 #[test]

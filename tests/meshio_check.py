@@ -7,6 +7,7 @@ Each CASE.json (written by tests/mesh_vtu.rs) holds
   "files":    VTU files that must all contain the same data (one per encoding),
   "points":   [[x, y, z], ...],
   "cells":    {"triangle": [[...], ...], "quad": [[...], ...]} (a block with no cells is absent from the file),
+  "field_data": {name: {"dtype": "float64" | "int32", "values": [[v], ...]}} (optional),
   "point_data": {name: {"dtype": "float64" | "int32", "values": [[...], ...]}},
   "cell_data":  {name: {"dtype": ..., "triangle": [[...], ...], "quad": [[...], ...]}}.
 NaN is written as null. Every comparison is exact (NaN equal to NaN): the writer must round-trip the values.
@@ -69,6 +70,15 @@ def check_file(path, case):
         for (t, got), (_, want) in zip(got_blocks, want_blocks):
             if got.shape != want.shape or not np.array_equal(got, want):
                 errors.append(f"{t} connectivity differs")
+    want_fields = case.get("field_data", {})
+    if set(m.field_data) != set(want_fields):
+        errors.append(f"field data {sorted(m.field_data)} != {sorted(want_fields)}")
+    for name, spec in want_fields.items():
+        if name in m.field_data:
+            want = as_array(spec["values"], spec["dtype"])
+            e = same(m.field_data[name], want)
+            if e:
+                errors.append(f"field data {name}: {e}")
     if set(m.point_data) != set(case["point_data"]):
         errors.append(f"point data {sorted(m.point_data)} != {sorted(case['point_data'])}")
     for name, spec in case["point_data"].items():

@@ -8,10 +8,12 @@
 //! equilibrium and the run completes below 20 % of the peak (18.8 % measured). Checked: the path up to the
 //! first relaxation step is the plain one (relaxation changes nothing before it is needed); relaxation
 //! happens after the peak; within a relaxation the monitor is held (after the first step, which advances
-//! it); the run completes below 20 % of the peak;
+//! it); every VTU's field data names its step and flags it as a relaxation step or not; the run completes
+//! below 20 % of the peak;
 //! the ledger, damping work included, closes to 1 % at every step; the damping work is a minor part of the
 //! dissipated energy (below 25 %; 3–6 % measured: the snap releases energy the cracks do not consume).
 
+use czfem::output::pvd::step_file_name;
 use czfem::run::RunResult;
 
 mod common;
@@ -74,6 +76,25 @@ fn relaxation_carries_the_coarse_disc_through_its_snap_to_20_percent() {
         }
     }
     assert!(b.iter().filter(|r| r.control_mode == "relaxation").count() == steps.len());
+    // Every VTU says in its field data which step it is and whether it is a relaxation step.
+    let mut flagged = 0;
+    for rec in b {
+        let file = relaxed.out_dir.join(step_file_name(rec.step));
+        if !file.exists() {
+            continue;
+        }
+        assert_eq!(common::vtu_field_array(&file, "step"), [rec.step as f64]);
+        let flag = common::vtu_field_array(&file, "relaxation");
+        assert_eq!(
+            flag,
+            [f64::from(u8::from(rec.is_relaxation()))],
+            "step {}",
+            rec.step
+        );
+        assert_eq!(common::vtu_field_array(&file, "load_N"), [rec.load_n]);
+        flagged += usize::from(rec.is_relaxation());
+    }
+    assert!(flagged > 0, "no VTU of a relaxation step was written");
     assert_eq!(s.status, "completed");
     assert!(
         last.load_n < 0.2 * peak,

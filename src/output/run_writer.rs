@@ -1,6 +1,9 @@
 //! The observer that writes a run's outputs while it goes: VTU steps + PVD, `path.csv`, progress, and at the
 //! end the figures.
 //!
+//! VTU field data (one value per file): `step`, `relaxation` (1 for a relaxation step: a damped state on the
+//! way to an equilibrium, not one), `lambda`, `load_N` (N), `platen_disp_m`, `monitor_m` (m).
+//!
 //! VTU fields (design.md): point data `displacement` (m, 3 components); triangle cell data `sigma_xx`,
 //! `sigma_yy`, `sigma_xy` (Pa), `region`; interface (quad) cell data `opening`, `slip` (m, mean of the two
 //! points), `traction_n`, `traction_s` (Pa), `damage` (mean softening measure in [0, 1]), `kappa` (m), `mode`
@@ -15,7 +18,8 @@ use crate::output::csv::write_path_csv;
 use crate::output::plot::{self, CrackKind, CrackPatternSpec, PlotSpec, Series, Style};
 use crate::output::pvd::{step_file_name, PvdWriter};
 use crate::output::vtu::{
-    interface_quads, write_vtu, CellArray, Encoding, PointArray, Values, VtuGrid,
+    interface_quads, write_vtu_with_fields, CellArray, Encoding, FieldArray, PointArray, Values,
+    VtuGrid,
 };
 use crate::solver::path::{Observer, PathOutcome, StepRecord, StepView};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -30,6 +34,7 @@ fn to_io<E: std::fmt::Display>(e: E) -> io::Error {
 /// The state of one step kept for writing later (the peak is known only after it has passed).
 struct Snapshot {
     step: usize,
+    record: StepRecord,
     u_full: Vec<f64>,
     points: Vec<[crate::assembly::PointResult; 2]>,
     dissipation: Vec<f64>,
@@ -133,6 +138,7 @@ impl<'m> RunWriter<'m> {
             .collect();
         Snapshot {
             step: view.record.step,
+            record: view.record.clone(),
             u_full: view.u_full.to_vec(),
             points: view.state.points.clone(),
             dissipation: view.interface_dissipation.to_vec(),
@@ -221,9 +227,19 @@ impl<'m> RunWriter<'m> {
             triangles: &model.mesh.triangles,
             quads: &self.quads,
         };
-        write_vtu(
+        let r = &s.record;
+        let field_data = [
+            FieldArray::int("step", &[r.step as i32]),
+            FieldArray::int("relaxation", &[i32::from(r.is_relaxation())]),
+            FieldArray::float("lambda", &[r.lambda]),
+            FieldArray::float("load_N", &[r.load_n]),
+            FieldArray::float("platen_disp_m", &[r.platen_disp_m]),
+            FieldArray::float("monitor_m", &[r.monitor_m]),
+        ];
+        write_vtu_with_fields(
             &self.out_dir.join(&name),
             &grid,
+            &field_data,
             &point_data,
             &cell_data,
             self.encoding,

@@ -7,6 +7,9 @@
 //! so every cell array exists on both blocks: a block the caller leaves out is filled with NaN (Float64)
 //! or −1 (Int32).
 //!
+//! Field data ([`FieldArray`], [`write_vtu_with_fields`]): one-component arrays of the whole dataset in
+//! `<FieldData>` ahead of the piece, with their `NumberOfTuples`.
+//!
 //! Encodings ([`Encoding`]): appended raw binary (default: smallest and fastest), inline base64, or ASCII.
 //! Binary data are little-endian with a `UInt64` byte-count header per array (`header_type="UInt64"`).
 //! ASCII numbers are written in the shortest form that reads back to the same `f64`.
@@ -105,6 +108,33 @@ impl CellArray {
             components,
             triangles: triangles.map(Values::Int32),
             quads: quads.map(Values::Int32),
+        }
+    }
+}
+
+/// A field data array: values of the whole dataset, not of points or cells (the step, the load, …), one
+/// component, written in `<FieldData>` ahead of the piece. ParaView lists them under "Field Data"; meshio
+/// reads them into `field_data`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FieldArray {
+    pub name: String,
+    pub values: Values,
+}
+
+impl FieldArray {
+    /// A Float64 field array.
+    pub fn float(name: &str, values: &[f64]) -> Self {
+        FieldArray {
+            name: name.to_string(),
+            values: Values::Float64(values.to_vec()),
+        }
+    }
+
+    /// An Int32 field array.
+    pub fn int(name: &str, values: &[i32]) -> Self {
+        FieldArray {
+            name: name.to_string(),
+            values: Values::Int32(values.to_vec()),
         }
     }
 }
@@ -235,6 +265,8 @@ struct Array<'a> {
     vtk_type: &'static str,
     size: usize,
     components: usize,
+    /// `NumberOfTuples` of a field data array (written only for those).
+    tuples: Option<usize>,
     count: usize,
     values: Box<dyn Iterator<Item = Scalar> + 'a>,
 }
@@ -270,6 +302,18 @@ fn written_components(c: usize) -> usize {
 pub fn write_vtu(
     path: &Path,
     grid: &VtuGrid<'_>,
+    point_data: &[PointArray],
+    cell_data: &[CellArray],
+    encoding: Encoding,
+) -> Result<(), OutputError> {
+    write_vtu_with_fields(path, grid, &[], point_data, cell_data, encoding)
+}
+
+/// [`write_vtu`] with field data: arrays of the whole dataset (`<FieldData>`, before the piece).
+pub fn write_vtu_with_fields(
+    path: &Path,
+    grid: &VtuGrid<'_>,
+    field_data: &[FieldArray],
     point_data: &[PointArray],
     cell_data: &[CellArray],
     encoding: Encoding,
@@ -313,6 +357,24 @@ pub fn write_vtu(
         }
     };
 
+    let mut field_arrays = Vec::with_capacity(field_data.len());
+    for a in field_data {
+        let n = a.values.len();
+        if n == 0 {
+            return Err(invalid(format!("field array \"{}\" has no values", a.name)));
+        }
+        let int = a.values.is_int();
+        field_arrays.push(Array {
+            name: Some(a.name.clone()),
+            vtk_type: if int { "Int32" } else { "Float64" },
+            size: if int { 4 } else { 8 },
+            components: 1,
+            tuples: Some(n),
+            count: n,
+            values: padded(&a.values, 1),
+        });
+    }
+
     let mut point_arrays = Vec::with_capacity(point_data.len());
     for a in point_data {
         if a.components == 0 {
@@ -328,6 +390,7 @@ pub fn write_vtu(
             vtk_type: if int { "Int32" } else { "Float64" },
             size: if int { 4 } else { 8 },
             components: written_components(a.components),
+            tuples: None,
             count: np * written_components(a.components),
             values: padded(&a.values, a.components),
         });
@@ -379,6 +442,7 @@ pub fn write_vtu(
             vtk_type: if int { "Int32" } else { "Float64" },
             size: if int { 4 } else { 8 },
             components: wc,
+            tuples: None,
             count: (nt + nq) * wc,
             values: Box::new(tri.chain(quad)),
         });
@@ -389,6 +453,7 @@ pub fn write_vtu(
         vtk_type: "Float64",
         size: 8,
         components: 3,
+        tuples: None,
         count: 3 * np,
         values: Box::new(
             grid.points
@@ -402,6 +467,7 @@ pub fn write_vtu(
         vtk_type: "Int64",
         size: 8,
         components: 1,
+        tuples: None,
         count: 3 * nt + 4 * nq,
         values: Box::new(
             grid.triangles
@@ -415,6 +481,7 @@ pub fn write_vtu(
         vtk_type: "Int64",
         size: 8,
         components: 1,
+        tuples: None,
         count: nt + nq,
         values: Box::new(
             (1..=nt)
@@ -428,6 +495,7 @@ pub fn write_vtu(
         vtk_type: "UInt8",
         size: 1,
         components: 1,
+        tuples: None,
         count: nt + nq,
         values: Box::new(
             std::iter::repeat_n(Scalar::U8(VTK_TRIANGLE), nt)
@@ -447,6 +515,13 @@ pub fn write_vtu(
             "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">"
         )?;
         writeln!(w, "  <UnstructuredGrid>")?;
+        if !field_arrays.is_empty() {
+            writeln!(w, "    <FieldData>")?;
+            for a in field_arrays {
+                emit(w, a, "      ")?;
+            }
+            writeln!(w, "    </FieldData>")?;
+        }
         writeln!(
             w,
             "    <Piece NumberOfPoints=\"{np}\" NumberOfCells=\"{}\">",
@@ -500,6 +575,9 @@ fn emit_array<'a>(
         write!(w, " Name=\"{}\"", xml_escape(n))?;
     }
     write!(w, " NumberOfComponents=\"{}\"", a.components)?;
+    if let Some(n) = a.tuples {
+        write!(w, " NumberOfTuples=\"{n}\"")?;
+    }
     match encoding {
         Encoding::AppendedRaw => {
             writeln!(w, " format=\"appended\" offset=\"{offset}\"/>")?;
@@ -689,7 +767,47 @@ mod tests {
                 ..
             })
         ));
+        let empty = [FieldArray::float("load_N", &[])];
+        assert!(matches!(
+            write_vtu_with_fields(&path, &grid, &empty, &[], &[], Encoding::Ascii),
+            Err(OutputError::Invalid { .. })
+        ));
         assert!(!path.exists());
+    }
+
+    #[test]
+    fn field_data_precede_the_piece_with_their_tuple_count() {
+        let (p, t, q) = grid_data();
+        let grid = VtuGrid {
+            points: &p,
+            triangles: &t,
+            quads: &q,
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("f.vtu");
+        let fields = [
+            FieldArray::int("step", &[7]),
+            FieldArray::float("pair", &[0.5, -2.0]),
+        ];
+        write_vtu_with_fields(&path, &grid, &fields, &[], &[], Encoding::Ascii).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let (field, piece) = (
+            text.find("<FieldData>").unwrap(),
+            text.find("<Piece").unwrap(),
+        );
+        assert!(field < piece, "{text}");
+        assert!(text.contains(
+            "<DataArray type=\"Int32\" Name=\"step\" NumberOfComponents=\"1\" NumberOfTuples=\"1\" format=\"ascii\">\n        7\n"
+        ), "{text}");
+        assert!(
+            text.contains("NumberOfTuples=\"2\" format=\"ascii\">\n        0.5 -2\n"),
+            "{text}"
+        );
+        // Without field data there is no FieldData element.
+        write_vtu(&path, &grid, &[], &[], Encoding::Ascii).unwrap();
+        assert!(!std::fs::read_to_string(&path)
+            .unwrap()
+            .contains("FieldData"));
     }
 
     #[test]

@@ -406,6 +406,47 @@ pub fn without_and_with<T: Send>(run: impl Fn(bool) -> T + Sync) -> (T, T) {
 /// Cell array `name` (one component, Float64) of a raw-appended VTU written by czfem: every cell, triangles
 /// first, then the interface quads in interface order.
 pub fn vtu_cell_array(path: &Path, name: &str) -> Vec<f64> {
+    let (values, element, header) = vtu_raw_array(path, name);
+    assert!(
+        element.contains("type=\"Float64\"") && element.contains("NumberOfComponents=\"1\""),
+        "{}: `{name}` is not a one-component Float64 array: {element}",
+        path.display()
+    );
+    let cells = xml_number(&header, "NumberOfCells")
+        .unwrap_or_else(|| panic!("{}: no NumberOfCells", path.display()));
+    assert_eq!(values.len(), cells, "{}: `{name}` values", path.display());
+    values
+}
+
+/// Field data array `name` (Float64 or Int32, as f64) of a raw-appended VTU written by czfem.
+pub fn vtu_field_array(path: &Path, name: &str) -> Vec<f64> {
+    let (values, element, header) = vtu_raw_array(path, name);
+    let field_data = header
+        .split("<FieldData>")
+        .nth(1)
+        .and_then(|r| r.split("</FieldData>").next())
+        .unwrap_or_else(|| panic!("{}: no FieldData", path.display()));
+    assert!(
+        field_data.contains(&element),
+        "{}: `{name}` is not field data",
+        path.display()
+    );
+    assert_eq!(xml_number(&element, "NumberOfTuples"), Some(values.len()));
+    values
+}
+
+/// The whole-number value of the first `key="…"` attribute in `text`.
+fn xml_number(text: &str, key: &str) -> Option<usize> {
+    text.split(&format!("{key}=\""))
+        .nth(1)?
+        .split('"')
+        .next()?
+        .parse()
+        .ok()
+}
+
+/// The values (as f64) of the data array `name` of a raw-appended VTU, its XML element and the XML header.
+fn vtu_raw_array(path: &Path, name: &str) -> (Vec<f64>, String, String) {
     let bytes =
         std::fs::read(path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
     let find = |hay: &[u8], needle: &[u8], from: usize| {
@@ -421,30 +462,25 @@ pub fn vtu_cell_array(path: &Path, name: &str) -> Vec<f64> {
         .lines()
         .find(|l| l.contains(&format!("Name=\"{name}\"")))
         .unwrap_or_else(|| panic!("{}: no array `{name}`", path.display()));
-    assert!(
-        element.contains("type=\"Float64\"") && element.contains("NumberOfComponents=\"1\""),
-        "{}: `{name}` is not a one-component Float64 array: {element}",
-        path.display()
-    );
-    // The whole-number value of the first `key="…"` attribute in `text`.
-    let attribute = |text: &str, key: &str| -> Option<usize> {
-        text.split(&format!("{key}=\""))
-            .nth(1)?
-            .split('"')
-            .next()?
-            .parse()
-            .ok()
-    };
-    let offset = attribute(element, "offset")
+    let offset = xml_number(element, "offset")
         .unwrap_or_else(|| panic!("{}: no offset in {element}", path.display()));
-    let cells = attribute(header, "NumberOfCells")
-        .unwrap_or_else(|| panic!("{}: no NumberOfCells", path.display()));
     let underscore = find(&bytes, b"_", appended).expect("appended data marker") + 1;
     let start = underscore + offset;
     let len = u64::from_le_bytes(bytes[start..start + 8].try_into().unwrap()) as usize;
-    assert_eq!(len, 8 * cells, "{}: `{name}` byte count", path.display());
-    bytes[start + 8..start + 8 + len]
-        .chunks_exact(8)
-        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
-        .collect()
+    let data = &bytes[start + 8..start + 8 + len];
+    let values = if element.contains("type=\"Float64\"") {
+        data.chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+            .collect()
+    } else if element.contains("type=\"Int32\"") {
+        data.chunks_exact(4)
+            .map(|c| f64::from(i32::from_le_bytes(c.try_into().unwrap())))
+            .collect()
+    } else {
+        panic!(
+            "{}: `{name}` is neither Float64 nor Int32: {element}",
+            path.display()
+        )
+    };
+    (values, element.to_string(), header.to_string())
 }
