@@ -15,10 +15,13 @@
 //! their own descendants. The symbolic analysis cuts the tree below its top into whole subtrees and deals
 //! them to as many *lanes* as rayon has threads, balancing the work (flops) of the lanes; each lane
 //! eliminates its subtrees in postorder with its own frontal workspace and stack of contribution blocks,
-//! the lanes side by side, then a last lane eliminates the supernodes above them (the top separators, a
-//! 13 % of the work on the default disc). Each front still adds its children's contributions in the same
-//! order, so the factor is the same to the bit with any number of lanes; the solves run in the one-lane
-//! postorder, so the solution is too.
+//! the lanes side by side, then a last lane eliminates the supernodes above them (the top separators, 13 %
+//! of the work and 6 % of the factor's entries on the default disc). Each front still adds its children's
+//! contributions in the same order, so the factor is the same to the bit with any number of lanes. The
+//! solves run in lanes too: the forward solve of each lane's subtrees on a copy of the right-hand side,
+//! its updates of the top rows kept and subtracted afterwards in the one-lane postorder; the backward
+//! solve of the top first, then of the lanes side by side. Every entry sees the same operations in the
+//! same order, so the solution is the same to the bit as well.
 //!
 //! Unknowns and equations keep the pattern's numbering outside this module; inside, everything is in the
 //! fill-reducing order `new = perm_inv[old]`.
@@ -100,6 +103,8 @@ struct Plan {
     perm_ptr: Vec<u32>,
     /// Lane that eliminates supernode `s`, and where in that lane's stack its contribution block lies.
     lane_of: Vec<u32>,
+    /// Lane of every column (fill-reducing order): that of its supernode.
+    column_lane: Vec<u32>,
     block_at: Vec<usize>,
     /// Largest number of rows below a supernode's block, and of columns in a block.
     front_rows: usize,
@@ -381,6 +386,7 @@ impl FrontalLu {
                 assembly,
                 factor_ptr,
                 perm_ptr,
+                column_lane: (0..n).map(|j| lane_of[super_of[j] as usize]).collect(),
                 lane_of,
                 block_at,
                 postorder,
@@ -466,20 +472,36 @@ impl FrontalLu {
         }
     }
 
-    /// Solves for `NC` column-major right-hand sides, interleaved while in the fill-reducing order.
+    /// Solves for `NC` column-major right-hand sides, interleaved while in the fill-reducing order. With
+    /// lanes, each lane's subtrees are solved side by side on a copy of `x` (see [`Self::forward_in_lanes`],
+    /// [`Self::backward_in_lanes`]); every entry gets the same operations in the same order as in the
+    /// one-lane postorder, so the solution is the same to the bit.
     fn solve_columns<const NC: usize>(&self, rhs: &mut [f64]) {
         let plan = &self.plan;
         let n = plan.n;
         let mut x = vec![[0.0; NC]; n];
-        let mut scratch = vec![[0.0; NC]; plan.k_max];
-        let mut below = vec![[0.0; NC]; plan.front_rows];
         for (new, &old) in plan.perm_fwd.iter().enumerate() {
             for c in 0..NC {
                 x[new][c] = rhs[c * n + old as usize];
             }
         }
-        self.forward(&mut x, &mut scratch, &mut below);
-        self.backward(&mut x, &mut below);
+        if self.lanes.len() > 1 {
+            self.forward_in_lanes(&mut x);
+            self.backward_in_lanes(&mut x);
+        } else {
+            let mut scratch = vec![[0.0; NC]; plan.k_max];
+            let mut below = vec![[0.0; NC]; plan.front_rows];
+            for &s in &plan.postorder {
+                let s = s as usize;
+                let t = self.forward_node(s, &mut x, &mut scratch, &mut below);
+                for (t, &r) in t.iter().zip(plan.rows(s)) {
+                    subtract(&mut x[r as usize], t);
+                }
+            }
+            for &s in plan.postorder.iter().rev() {
+                self.backward_node(s as usize, &mut x, &mut below);
+            }
+        }
         for (new, &old) in plan.perm_fwd.iter().enumerate() {
             for c in 0..NC {
                 rhs[c * n + old as usize] = x[new][c];
@@ -487,97 +509,195 @@ impl FrontalLu {
         }
     }
 
-    /// `x ← L⁻¹ P x` (fill-reducing order); `scratch` holds a block, `below` the rows below one. The
-    /// update of the rows below a block is a dense product with `L21`, scattered once per row.
-    fn forward<const NC: usize>(
-        &self,
-        x: &mut [[f64; NC]],
-        scratch: &mut [[f64; NC]],
-        below: &mut [[f64; NC]],
-    ) {
+    /// `x ← L⁻¹ P x` by lanes: every subtree lane on its own copy of `x`, side by side, updating the rows of
+    /// its own subtrees at once and keeping its updates of the last lane's rows; then, in the one-lane
+    /// postorder, the kept updates are subtracted and the last lane's supernodes eliminated.
+    fn forward_in_lanes<const NC: usize>(&self, x: &mut [[f64; NC]]) {
         let plan = &self.plan;
+        let last = (self.lanes.len() - 1) as u32;
+        let x0: &[[f64; NC]] = x;
+        // Every lane's copy of x and the updates it kept for the last lane's rows.
+        let parts = self.lanes[..last as usize]
+            .par_iter()
+            .enumerate()
+            .map(|(l, lane)| {
+                let mut xl = x0.to_vec();
+                let mut kept = Vec::new();
+                let mut scratch = vec![[0.0; NC]; plan.k_max];
+                let mut below = vec![[0.0; NC]; plan.front_rows];
+                for &s in &plan.order[lane.nodes.clone()] {
+                    let s = s as usize;
+                    let t = self.forward_node(s, &mut xl, &mut scratch, &mut below);
+                    for (t, &r) in t.iter().zip(plan.rows(s)) {
+                        if plan.column_lane[r as usize] as usize == l {
+                            subtract(&mut xl[r as usize], t);
+                        } else {
+                            kept.push(*t);
+                        }
+                    }
+                }
+                (xl, kept)
+            })
+            .collect::<Vec<_>>();
+        for (lane, (xl, _)) in self.lanes.iter().zip(&parts) {
+            for &s in &plan.order[lane.nodes.clone()] {
+                let (b, e) = (
+                    plan.begin[s as usize] as usize,
+                    plan.end[s as usize] as usize,
+                );
+                x[b..e].copy_from_slice(&xl[b..e]);
+            }
+        }
+        let mut cursor = vec![0usize; parts.len()];
+        let mut scratch = vec![[0.0; NC]; plan.k_max];
+        let mut below = vec![[0.0; NC]; plan.front_rows];
         for &s in &plan.postorder {
             let s = s as usize;
-            let (b, e) = (plan.begin[s] as usize, plan.end[s] as usize);
-            let k = e - b;
-            let rows = plan.rows(s);
-            let m = k + rows.len();
-            let panel = &self.values[plan.factor_ptr[s]..plan.factor_ptr[s] + m * k];
-            let perm = &self.row_perm[plan.perm_ptr[s] as usize..plan.perm_ptr[s] as usize + k];
-            let block = &mut scratch[..k];
-            for (dst, &src) in block.iter_mut().zip(perm) {
-                *dst = x[b + src as usize];
-            }
-            x[b..e].copy_from_slice(block);
-            for j in 0..k {
-                let xj = x[b + j];
-                if xj.iter().all(|&v| v == 0.0) {
-                    continue;
+            let l = plan.lane_of[s];
+            if l == last {
+                let t = self.forward_node(s, x, &mut scratch, &mut below);
+                for (t, &r) in t.iter().zip(plan.rows(s)) {
+                    subtract(&mut x[r as usize], t);
                 }
-                let col = &panel[j * m..(j + 1) * m];
-                for i in j + 1..k {
-                    for c in 0..NC {
-                        x[b + i][c] -= col[i] * xj[c];
+            } else {
+                let (l, kept) = (l as usize, &parts[l as usize].1);
+                for &r in plan.rows(s) {
+                    if plan.column_lane[r as usize] == last {
+                        subtract(&mut x[r as usize], &kept[cursor[l]]);
+                        cursor[l] += 1;
                     }
-                }
-            }
-            let below = &mut below[..rows.len()];
-            below.fill([0.0; NC]);
-            for j in 0..k {
-                let xj = x[b + j];
-                for (t, &l) in below.iter_mut().zip(&panel[j * m + k..(j + 1) * m]) {
-                    for c in 0..NC {
-                        t[c] += l * xj[c];
-                    }
-                }
-            }
-            for (t, &r) in below.iter().zip(rows) {
-                let xr = &mut x[r as usize];
-                for c in 0..NC {
-                    xr[c] -= t[c];
                 }
             }
         }
     }
 
-    /// `x ← U⁻¹ x` (fill-reducing order); `below` holds the rows below a block, gathered once.
-    fn backward<const NC: usize>(&self, x: &mut [[f64; NC]], below: &mut [[f64; NC]]) {
+    /// `x ← U⁻¹ x` by lanes: the last lane's supernodes first (reverse postorder; they need only each
+    /// other), then every subtree lane side by side on its own copy of `x`, its blocks copied back.
+    fn backward_in_lanes<const NC: usize>(&self, x: &mut [[f64; NC]]) {
         let plan = &self.plan;
-        for &s in plan.postorder.iter().rev() {
-            let s = s as usize;
-            let (b, e) = (plan.begin[s] as usize, plan.end[s] as usize);
-            let k = e - b;
-            let rows = plan.rows(s);
-            let m = k + rows.len();
-            let off = plan.factor_ptr[s];
-            let panel = &self.values[off..off + m * k];
-            let u12 = &self.values[off + m * k..off + m * k + k * rows.len()];
-            let below = &mut below[..rows.len()];
-            for (t, &r) in below.iter_mut().zip(rows) {
-                *t = x[r as usize];
-            }
-            let block = &mut x[b..e];
-            for (a, xr) in below.iter().enumerate() {
-                for (xi, &u) in block.iter_mut().zip(&u12[a * k..(a + 1) * k]) {
-                    for c in 0..NC {
-                        xi[c] -= u * xr[c];
-                    }
+        let last = self.lanes.len() - 1;
+        let mut below = vec![[0.0; NC]; plan.front_rows];
+        for &s in plan.order[self.lanes[last].nodes.clone()].iter().rev() {
+            self.backward_node(s as usize, x, &mut below);
+        }
+        let x0: &[[f64; NC]] = x;
+        let parts: Vec<Vec<[f64; NC]>> = self.lanes[..last]
+            .par_iter()
+            .map(|lane| {
+                let mut xl = x0.to_vec();
+                let mut below = vec![[0.0; NC]; plan.front_rows];
+                for &s in plan.order[lane.nodes.clone()].iter().rev() {
+                    self.backward_node(s as usize, &mut xl, &mut below);
                 }
+                xl
+            })
+            .collect();
+        for (lane, xl) in self.lanes.iter().zip(&parts) {
+            for &s in &plan.order[lane.nodes.clone()] {
+                let (b, e) = (
+                    plan.begin[s as usize] as usize,
+                    plan.end[s as usize] as usize,
+                );
+                x[b..e].copy_from_slice(&xl[b..e]);
             }
-            for j in (0..k).rev() {
-                let d = panel[j * m + j];
-                let mut xj = x[b + j];
-                for v in &mut xj {
-                    *v /= d;
-                }
-                x[b + j] = xj;
-                for i in 0..j {
-                    for c in 0..NC {
-                        x[b + i][c] -= panel[j * m + i] * xj[c];
-                    }
+        }
+    }
+
+    /// Forward elimination of supernode `s` (fill-reducing order): its block of `x` permuted and solved
+    /// with the unit `L11`; returns `L21 x_block`, the updates of the rows below it (`Plan::rows(s)`, in
+    /// that order), held in `below`. `scratch` holds a block.
+    fn forward_node<'b, const NC: usize>(
+        &self,
+        s: usize,
+        x: &mut [[f64; NC]],
+        scratch: &mut [[f64; NC]],
+        below: &'b mut [[f64; NC]],
+    ) -> &'b [[f64; NC]] {
+        let plan = &self.plan;
+        let (b, e) = (plan.begin[s] as usize, plan.end[s] as usize);
+        let k = e - b;
+        let p = plan.n_rows(s);
+        let m = k + p;
+        let panel = &self.values[plan.factor_ptr[s]..plan.factor_ptr[s] + m * k];
+        let perm = &self.row_perm[plan.perm_ptr[s] as usize..plan.perm_ptr[s] as usize + k];
+        let block = &mut scratch[..k];
+        for (dst, &src) in block.iter_mut().zip(perm) {
+            *dst = x[b + src as usize];
+        }
+        x[b..e].copy_from_slice(block);
+        for j in 0..k {
+            let xj = x[b + j];
+            if xj.iter().all(|&v| v == 0.0) {
+                continue;
+            }
+            let col = &panel[j * m..(j + 1) * m];
+            for i in j + 1..k {
+                for c in 0..NC {
+                    x[b + i][c] -= col[i] * xj[c];
                 }
             }
         }
+        let below = &mut below[..p];
+        below.fill([0.0; NC]);
+        for j in 0..k {
+            let xj = x[b + j];
+            for (t, &l) in below.iter_mut().zip(&panel[j * m + k..(j + 1) * m]) {
+                for c in 0..NC {
+                    t[c] += l * xj[c];
+                }
+            }
+        }
+        below
+    }
+
+    /// Backward substitution of supernode `s` (fill-reducing order): its block of `x` from the rows below it
+    /// (gathered into `below`) through `U12`, then `U11`.
+    fn backward_node<const NC: usize>(
+        &self,
+        s: usize,
+        x: &mut [[f64; NC]],
+        below: &mut [[f64; NC]],
+    ) {
+        let plan = &self.plan;
+        let (b, e) = (plan.begin[s] as usize, plan.end[s] as usize);
+        let k = e - b;
+        let rows = plan.rows(s);
+        let m = k + rows.len();
+        let off = plan.factor_ptr[s];
+        let panel = &self.values[off..off + m * k];
+        let u12 = &self.values[off + m * k..off + m * k + k * rows.len()];
+        let below = &mut below[..rows.len()];
+        for (t, &r) in below.iter_mut().zip(rows) {
+            *t = x[r as usize];
+        }
+        let block = &mut x[b..e];
+        for (a, xr) in below.iter().enumerate() {
+            for (xi, &u) in block.iter_mut().zip(&u12[a * k..(a + 1) * k]) {
+                for c in 0..NC {
+                    xi[c] -= u * xr[c];
+                }
+            }
+        }
+        for j in (0..k).rev() {
+            let d = panel[j * m + j];
+            let mut xj = x[b + j];
+            for v in &mut xj {
+                *v /= d;
+            }
+            x[b + j] = xj;
+            for i in 0..j {
+                for c in 0..NC {
+                    x[b + i][c] -= panel[j * m + i] * xj[c];
+                }
+            }
+        }
+    }
+}
+
+/// `x ← x − t`, component by component.
+fn subtract<const NC: usize>(x: &mut [f64; NC], t: &[f64; NC]) {
+    for c in 0..NC {
+        x[c] -= t[c];
     }
 }
 
