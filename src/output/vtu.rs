@@ -663,6 +663,14 @@ mod tests {
         )
     }
 
+    fn grid_of(data: &GridData) -> VtuGrid<'_> {
+        VtuGrid {
+            points: &data.0,
+            triangles: &data.1,
+            quads: &data.2,
+        }
+    }
+
     #[test]
     fn ascii_float_format_round_trips() {
         for x in [
@@ -687,12 +695,8 @@ mod tests {
 
     #[test]
     fn raw_appended_layout() {
-        let (p, t, q) = grid_data();
-        let grid = VtuGrid {
-            points: &p,
-            triangles: &t,
-            quads: &q,
-        };
+        let data = grid_data();
+        let grid = grid_of(&data);
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("g.vtu");
         let cells = [CellArray::float("opening", 1, None, Some(vec![2.5]))];
@@ -718,14 +722,12 @@ mod tests {
 
     #[test]
     fn rejects_bad_input() {
-        let (p, t, q) = grid_data();
+        let data = grid_data();
+        let p = &data.0;
+        let t = &data.1;
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("bad.vtu");
-        let grid = VtuGrid {
-            points: &p,
-            triangles: &t,
-            quads: &q,
-        };
+        let grid = grid_of(&data);
         let short = [PointArray {
             name: "displacement".into(),
             components: 2,
@@ -755,8 +757,8 @@ mod tests {
         ));
         let bad_quads = [[0, 1, 2, 6]];
         let grid2 = VtuGrid {
-            points: &p,
-            triangles: &t,
+            points: p,
+            triangles: t,
             quads: &bad_quads,
         };
         assert!(matches!(
@@ -777,12 +779,8 @@ mod tests {
 
     #[test]
     fn field_data_precede_the_piece_with_their_tuple_count() {
-        let (p, t, q) = grid_data();
-        let grid = VtuGrid {
-            points: &p,
-            triangles: &t,
-            quads: &q,
-        };
+        let data = grid_data();
+        let grid = grid_of(&data);
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("f.vtu");
         let fields = [
