@@ -28,13 +28,13 @@ pub fn interface_cracked(model: &Model, i: usize, q: &[GbkState; 2]) -> bool {
 pub fn crack_counts(model: &Model, committed: &[[GbkState; 2]]) -> (usize, usize, usize) {
     let (mut tension, mut shear, mut softening) = (0, 0, 0);
     for (i, q) in committed.iter().enumerate() {
-        let InterfaceLaw::Gbk(p) = &model.laws[i] else {
+        if !matches!(model.laws[i], InterfaceLaw::Gbk(_)) {
             continue;
-        };
+        }
         if q[0].kappa > 0.0 || q[1].kappa > 0.0 {
             softening += 1;
         }
-        if point_cracked(p, &q[0]) && point_cracked(p, &q[1]) {
+        if interface_cracked(model, i, q) {
             if q[0].kappa_n + q[1].kappa_n >= q[0].kappa_s + q[1].kappa_s {
                 tension += 1;
             } else {
@@ -56,15 +56,15 @@ pub fn interface_damage(model: &Model, i: usize, q: &[GbkState; 2]) -> f64 {
 /// Mode code of an interface: 0 intact, ±1 softening, ±2 cracked (see [`point_cracked`]); positive = tension-dominated
 /// (κ_n ≥ κ_s), negative = shear-dominated.
 pub fn interface_mode(model: &Model, i: usize, q: &[GbkState; 2]) -> f64 {
-    let InterfaceLaw::Gbk(p) = &model.laws[i] else {
+    if !matches!(model.laws[i], InterfaceLaw::Gbk(_)) {
         return 0.0;
-    };
+    }
     let sign = if q[0].kappa_n + q[1].kappa_n >= q[0].kappa_s + q[1].kappa_s {
         1.0
     } else {
         -1.0
     };
-    if point_cracked(p, &q[0]) && point_cracked(p, &q[1]) {
+    if interface_cracked(model, i, q) {
         2.0 * sign
     } else if q[0].kappa > 0.0 || q[1].kappa > 0.0 {
         sign
