@@ -33,7 +33,6 @@ fn to_io<E: std::fmt::Display>(e: E) -> io::Error {
 
 /// The state of one step kept for writing later (the peak is known only after it has passed).
 struct Snapshot {
-    step: usize,
     record: StepRecord,
     u_full: Vec<f64>,
     points: Vec<[crate::assembly::PointResult; 2]>,
@@ -137,7 +136,6 @@ impl<'m> RunWriter<'m> {
             .map(|p| [p[0].response.state, p[1].response.state])
             .collect();
         Snapshot {
-            step: view.record.step,
             record: view.record.clone(),
             u_full: view.u_full.to_vec(),
             points: view.state.points.clone(),
@@ -151,8 +149,9 @@ impl<'m> RunWriter<'m> {
 
     /// Writes the VTU of a snapshot and rewrites the PVD.
     fn write_step(&mut self, s: &Snapshot) -> io::Result<()> {
-        let name = step_file_name(s.step);
-        if self.written.iter().any(|(k, _)| *k == s.step) {
+        let step = s.record.step;
+        let name = step_file_name(step);
+        if self.written.iter().any(|(k, _)| *k == step) {
             return Ok(());
         }
         let model = self.model;
@@ -245,7 +244,7 @@ impl<'m> RunWriter<'m> {
             self.encoding,
         )
         .map_err(to_io)?;
-        self.written.push((s.step, name));
+        self.written.push((step, name));
         self.written.sort();
         let mut pvd = PvdWriter::new(&self.out_dir.join("result.pvd"));
         for (k, file) in &self.written {
@@ -422,7 +421,7 @@ impl<'m> RunWriter<'m> {
             let spec = CrackPatternSpec {
                 title: format!(
                     "{}: cracks {label} (step {}){main}",
-                    self.model.name, s.step
+                    self.model.name, s.record.step
                 ),
                 outline: self.outline.clone(),
                 cracks,
