@@ -259,6 +259,9 @@ impl FrontalLu {
         let mut stack_len = vec![0usize; n_lanes];
         let mut stack_peak = vec![0usize; n_lanes];
         let mut lane_rows = vec![0usize; n_lanes];
+        // Each lane's length of the factor and of the row permutations (the lanes are laid out in order).
+        let mut lane_values = vec![0usize; n_lanes];
+        let mut lane_perms = vec![0usize; n_lanes];
         let mut assembly_by_super: Vec<Vec<(u32, u32)>> = vec![Vec::new(); ns];
         let (mut total, mut total_perm) = (0usize, 0usize);
         for &s in &order {
@@ -325,8 +328,10 @@ impl FrontalLu {
             }
             factor_ptr[s] = total;
             total += m * k + k * (m - k);
+            lane_values[lane] += m * k + k * (m - k);
             perm_ptr[s] = total_perm as u32;
             total_perm += k;
+            lane_perms[lane] += k;
             k_max = k_max.max(k);
             lane_rows[lane] = lane_rows[lane].max(m - k);
             block_at[s] = stack_len[lane];
@@ -345,16 +350,12 @@ impl FrontalLu {
             children_ptr.push(children_flat.len() as u32);
         }
         let front_rows = lane_rows.iter().copied().max().unwrap_or(0);
-        // Where each lane's part of the factor and of the row permutations starts and ends.
-        let start_of = |at: usize, ptr: &dyn Fn(usize) -> usize, whole: usize| {
-            order.get(at).map_or(whole, |&s| ptr(s as usize))
-        };
         let mut lanes = Vec::with_capacity(n_lanes);
+        let (mut value_at, mut perm_at) = (0, 0);
         for (l, nodes) in lane_nodes.into_iter().enumerate() {
-            let values = start_of(nodes.start, &|s| factor_ptr[s], total)
-                ..start_of(nodes.end, &|s| factor_ptr[s], total);
-            let perms = start_of(nodes.start, &|s| perm_ptr[s] as usize, total_perm)
-                ..start_of(nodes.end, &|s| perm_ptr[s] as usize, total_perm);
+            let values = value_at..value_at + lane_values[l];
+            let perms = perm_at..perm_at + lane_perms[l];
+            (value_at, perm_at) = (values.end, perms.end);
             lanes.push(Lane {
                 nodes,
                 values,
@@ -475,7 +476,8 @@ impl FrontalLu {
     /// Solves for `NC` column-major right-hand sides, interleaved while in the fill-reducing order. With
     /// lanes, each lane's subtrees are solved side by side on a copy of `x` (see [`Self::forward_in_lanes`],
     /// [`Self::backward_in_lanes`]); every entry gets the same operations in the same order as in the
-    /// one-lane postorder, so the solution is the same to the bit.
+    /// one-lane postorder, so the solution is the same to the bit. With one lane the same two functions run
+    /// the postorder.
     fn solve_columns<const NC: usize>(&self, rhs: &mut [f64]) {
         let plan = &self.plan;
         let n = plan.n;
@@ -485,23 +487,9 @@ impl FrontalLu {
                 x[new][c] = rhs[c * n + old as usize];
             }
         }
-        if self.lanes.len() > 1 {
-            self.forward_in_lanes(&mut x);
-            self.backward_in_lanes(&mut x);
-        } else {
-            let mut scratch = vec![[0.0; NC]; plan.k_max];
-            let mut below = vec![[0.0; NC]; plan.front_rows];
-            for &s in &plan.postorder {
-                let s = s as usize;
-                let t = self.forward_node(s, &mut x, &mut scratch, &mut below);
-                for (t, &r) in t.iter().zip(plan.rows(s)) {
-                    subtract(&mut x[r as usize], t);
-                }
-            }
-            for &s in plan.postorder.iter().rev() {
-                self.backward_node(s as usize, &mut x, &mut below);
-            }
-        }
+        // With one lane there are no subtree lanes: the last lane is the whole postorder.
+        self.forward_in_lanes(&mut x);
+        self.backward_in_lanes(&mut x);
         for (new, &old) in plan.perm_fwd.iter().enumerate() {
             for c in 0..NC {
                 rhs[c * n + old as usize] = x[new][c];
@@ -540,13 +528,7 @@ impl FrontalLu {
             })
             .collect::<Vec<_>>();
         for (lane, (xl, _)) in self.lanes.iter().zip(&parts) {
-            for &s in &plan.order[lane.nodes.clone()] {
-                let (b, e) = (
-                    plan.begin[s as usize] as usize,
-                    plan.end[s as usize] as usize,
-                );
-                x[b..e].copy_from_slice(&xl[b..e]);
-            }
+            self.copy_lane_blocks(lane, xl, x);
         }
         let mut cursor = vec![0usize; parts.len()];
         let mut scratch = vec![[0.0; NC]; plan.k_max];
@@ -593,13 +575,24 @@ impl FrontalLu {
             })
             .collect();
         for (lane, xl) in self.lanes.iter().zip(&parts) {
-            for &s in &plan.order[lane.nodes.clone()] {
-                let (b, e) = (
-                    plan.begin[s as usize] as usize,
-                    plan.end[s as usize] as usize,
-                );
-                x[b..e].copy_from_slice(&xl[b..e]);
-            }
+            self.copy_lane_blocks(lane, xl, x);
+        }
+    }
+
+    /// Copies the blocks of `lane`'s supernodes from the lane's copy `from` of the solution into `to`.
+    fn copy_lane_blocks<const NC: usize>(
+        &self,
+        lane: &Lane,
+        from: &[[f64; NC]],
+        to: &mut [[f64; NC]],
+    ) {
+        let plan = &self.plan;
+        for &s in &plan.order[lane.nodes.clone()] {
+            let (b, e) = (
+                plan.begin[s as usize] as usize,
+                plan.end[s as usize] as usize,
+            );
+            to[b..e].copy_from_slice(&from[b..e]);
         }
     }
 
