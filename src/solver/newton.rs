@@ -106,8 +106,8 @@ pub struct System<'m> {
     /// The damping matrix `C` of relaxation steps: the initial (elastic) tangent, in pattern order (N/m;
     /// [`Self::capture_damping`]).
     damping: Vec<f64>,
-    /// The damping force of the current evaluation (N per equation), reused.
-    damping_scratch: Vec<f64>,
+    /// `γ (a − a₀)` and the damping force (N per equation) of the current evaluation, reused.
+    damping_scratch: (Vec<f64>, Vec<f64>),
     f_scratch: Vec<f64>,
 }
 
@@ -177,7 +177,7 @@ impl<'m> System<'m> {
             extrapolation: None,
             relaxation: None,
             damping: Vec::new(),
-            damping_scratch: Vec::new(),
+            damping_scratch: (Vec::new(), Vec::new()),
             f_scratch: vec![0.0; 2 * model.nodes()],
         })
     }
@@ -253,15 +253,14 @@ impl<'m> System<'m> {
                 .assemble(model, &self.u_full, &state.points, &mut self.f_full, values);
         model.dofs.gather(&self.f_full, &mut self.f_int);
         if let Some(relax) = &self.relaxation {
-            // summed apart, then added: the force is the one `damping_force` reports, to the bit
-            let force = &mut self.damping_scratch;
-            force.clear();
-            force.resize(model.dofs.n_eq, 0.0);
-            add_damping_force(
+            // computed apart, then added: the force is the one `damping_force` reports, to the bit
+            let (dx, force) = &mut self.damping_scratch;
+            damping_force_into(
                 &self.assembler.pattern,
                 &self.damping,
                 relax,
                 &state.a,
+                dx,
                 force,
             );
             self.f_int
@@ -342,8 +341,15 @@ impl<'m> System<'m> {
         let Some(r) = &self.relaxation else {
             return Vec::new();
         };
-        let mut y = vec![0.0; a.len()];
-        add_damping_force(&self.assembler.pattern, &self.damping, r, a, &mut y);
+        let (mut dx, mut y) = (Vec::new(), Vec::new());
+        damping_force_into(
+            &self.assembler.pattern,
+            &self.damping,
+            r,
+            a,
+            &mut dx,
+            &mut y,
+        );
         y
     }
 
@@ -646,28 +652,29 @@ impl System<'_> {
     }
 }
 
-/// Adds the damping force `γ C (a − a₀)` of `relax` to `out` (N per equation); `damping` holds `C` in the
-/// order of `pattern` ([`System::capture_damping`]).
-fn add_damping_force(
+/// The damping force `γ C (a − a₀)` of `relax` into `out` (N per equation; resized), by
+/// [`Pattern::mul_vec`] of `C` with `dx = γ (a − a₀)` (resized); `damping` holds `C` in the order of
+/// `pattern` ([`System::capture_damping`]).
+fn damping_force_into(
     pattern: &Pattern,
     damping: &[f64],
     relax: &Relaxation,
     a: &[f64],
-    out: &mut [f64],
+    dx: &mut Vec<f64>,
+    out: &mut Vec<f64>,
 ) {
     assert!(
         !damping.is_empty(),
         "System::capture_damping must be called before a relaxation step"
     );
-    for j in 0..pattern.n {
-        let x = relax.gamma * (a[j] - relax.origin[j]);
-        if x == 0.0 {
-            continue;
-        }
-        for q in pattern.col_ptr[j] as usize..pattern.col_ptr[j + 1] as usize {
-            out[pattern.row_idx[q] as usize] += damping[q] * x;
-        }
-    }
+    dx.clear();
+    dx.extend(
+        a.iter()
+            .zip(&relax.origin)
+            .map(|(a, o)| relax.gamma * (a - o)),
+    );
+    out.resize(pattern.n, 0.0);
+    pattern.mul_vec(damping, dx, out);
 }
 
 /// `CZFEM_DEBUG_POINTS=1` prints the points whose regime or trial branch changed between iterations (from
