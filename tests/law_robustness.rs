@@ -117,6 +117,77 @@ proptest! {
     }
 }
 
+/// The history proptest found (CI, 2026-12-14; kept in law_robustness.proptest-regressions): an exponential
+/// crack opened until its strengths are nearly, not exactly, exhausted (D = 1, κ = 6.0e-4 m), closed to
+/// σ_tr = 0 and then slid under a shear trial of −4.5e8 Pa. The ramp return lands 1e-6 Pa below σ = 0; the
+/// answer is the σ = 0 corner (t = (0, −τ0(κ))), not a failed update.
+#[test]
+fn open_crack_with_a_huge_shear_trial_returns_to_the_sigma_zero_corner() {
+    let p = params(0, 2, false);
+    let q = GbkState {
+        u_pn: 8.208082773913707e-5,
+        u_ps: 2.2891545160187116e-5,
+        u_fc: 8.208082773913707e-5,
+        d: 1.0,
+        kappa: 0.0005996926182661745,
+        kappa_n: 0.00016416165547827413,
+        kappa_s: 0.0005437147683426153,
+        open: true,
+    };
+    let v = Vector2::new(1.6416165547827413e-4, -2.2367567989507564e-5);
+    let t_tr = gbk_elastic(&p, &q, v).0;
+    assert!(
+        t_tr.x.abs() <= 1e-9 * p.sigma_t0() && t_tr.y < -1e8,
+        "trial {t_tr:?}"
+    );
+    let r = gbk_update(&p, &q, v).expect("the sigma = 0 corner is the return");
+    assert_eq!(r.traction.x, 0.0, "{r:?}");
+    assert!(r.traction.y < 0.0 && r.traction.y > -1e-3 * p.c0(), "{r:?}");
+    assert!(r.dissipation >= 0.0 && r.state.kappa > q.kappa, "{r:?}");
+    assert!(
+        gbk_yield(&p, r.traction, r.state.kappa)
+            <= gbk_yield_tolerance(&p, &r.state, v, r.traction)
+    );
+    let again = gbk_update(&p, &r.state, v).expect("the returned state re-evaluates");
+    assert_eq!(again.regime, Regime::Elastic);
+}
+
+/// The second history proptest found (20 000 cases, 2026-12-15): 2.4 cm of accumulated slip on an exponential
+/// crack leaves c ≈ 6e-304 Pa and σt = 0 (underflow), then a 3 MPa tensile trial. The hyperbola is the cone to
+/// within round-off; its smooth return's Jacobian overflows, the apex `t = (σt_e, 0) ≈ 0` is the answer.
+#[test]
+fn exhausted_exponential_crack_under_tension_returns_to_the_apex() {
+    let p = params(0, 2, false);
+    let q = GbkState {
+        u_pn: 1.1999850641601206e-8,
+        u_ps: 2.1004855169846996e-8,
+        u_fc: 0.0,
+        d: 0.0,
+        kappa: 0.023764735460829384,
+        kappa_n: 1.1999850641661698e-8,
+        kappa_s: 0.023764735460813646,
+        open: false,
+    };
+    let v = Vector2::new(1.3271676893455778e-7, -8.98365094733137e-13);
+    let t_tr = gbk_elastic(&p, &q, v).0;
+    assert!(t_tr.x > 1e6 && t_tr.y < -1e5, "trial {t_tr:?}");
+    assert!(p.cohesion(q.kappa) < 1e-290 && p.effective_tensile_strength(q.kappa) == 0.0);
+    let r = gbk_update(&p, &q, v).expect("the apex is the return");
+    assert!(r.traction.norm() <= 1e-290, "{r:?}");
+    // no strength left to dissipate against: the crack opens freely
+    assert!(
+        r.dissipation >= 0.0 && r.dissipation < 1e-280 && r.state.kappa > q.kappa,
+        "{r:?}"
+    );
+    assert!(r.state.open && r.state.d == 1.0, "{r:?}");
+    assert!(
+        gbk_yield(&p, r.traction, r.state.kappa)
+            <= gbk_yield_tolerance(&p, &r.state, v, r.traction)
+    );
+    let again = gbk_update(&p, &r.state, v).expect("the returned state re-evaluates");
+    assert_eq!(again.regime, Regime::Elastic);
+}
+
 /// How often the tolerated local failure of huge increments actually happens (reported, bounded).
 #[test]
 fn huge_increments_rarely_fail_and_only_with_a_typed_error() {

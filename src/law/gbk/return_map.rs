@@ -2,7 +2,7 @@
 //!
 //! Unknowns `(σ, w = |τ|, Δλ)` with `sign τ = sign τ_tr` (the shear equation keeps the sign). Three return
 //! types, tried in this order:
-//! 1. **apex corner** (only where `a(κ_n + Δλ) = 0`): `t = (σt_e, 0)`, `Δλ = |K⁻¹(t_tr − t)|`;
+//! 1. **apex corner** (only where `a(κ_n + Δλ) = 0`, to within the return's tolerance): `t = (σt_e, 0)`, `Δλ = |K⁻¹(t_tr − t)|`;
 //! 2. **open crack** (committed crack open under `open_shear = "slide"`, σ_tr ≥ 0): `t = 0` when fully
 //!    opened, else the smooth return with the ramp flow (`Flow::OpenRamp`), the σ = 0 corner
 //!    `t = (0, ±τ0)`, `Δλ = |K⁻¹(t_tr − t)|` as fallback;
@@ -176,10 +176,14 @@ pub(crate) fn return_map(p: &GbkParams, inp: &ReturnInput) -> Result<Returned, S
         sol.tensile = true;
         return Ok(sol);
     }
-    Err(format!(
-        "open crack: the tensile-side return lands at sigma = {:e} Pa < 0 and the sigma = 0 corner was rejected",
-        sol.t.x
-    ))
+    // Below σ = 0 the ramp's answer is not the tensile side's: the σ = 0 corner is (an almost fully opened
+    // crack, whose strengths are nearly but not exactly exhausted, under a shear trial far outside the surface).
+    open_corner(p, inp, s).ok_or_else(|| {
+        format!(
+            "open crack: the tensile-side return lands at sigma = {:e} Pa < 0 and the sigma = 0 corner was rejected",
+            sol.t.x
+        )
+    })
 }
 
 /// Tolerance on the residuals of the return (Pa).
@@ -202,9 +206,13 @@ fn apex_corner(p: &GbkParams, inp: &ReturnInput) -> Option<Returned> {
     if hi.is_nan() || hi <= 0.0 {
         return None;
     }
+    // The apex is on the surface for any a; it is the return where a = 0, and also where a is below the
+    // return's own tolerance (an exponential tail a few hundred lengths out, a ≈ 1e-300 Pa, where the smooth
+    // return's Jacobian overflows): there the hyperbola is the cone to within that tolerance.
+    let a_tol = residual_tolerance(p, inp);
     // Without the cap, a(κ) vanishes only where the laws end (or underflow, exponential) and stays 0 beyond:
     // if a > 0 at κ_n + hi, no corner can be the answer.
-    if !p.cap_possible && p.strength(inp.kappa_n + hi).a > 0.0 {
+    if !p.cap_possible && p.strength(inp.kappa_n + hi).a > a_tol {
         return None;
     }
     let x_of = |dlam: f64| {
@@ -219,7 +227,7 @@ fn apex_corner(p: &GbkParams, inp: &ReturnInput) -> Option<Returned> {
     }
     let dlam = find_root(phi, 0.0, hi, phi0, phi_hi, 4.0 * f64::EPSILON * hi);
     let (x, st) = x_of(dlam);
-    if st.a != 0.0 {
+    if st.a > a_tol {
         return None;
     }
     let gamma = if inp.open && st.ste == 0.0 { 0.0 } else { 1.0 };
