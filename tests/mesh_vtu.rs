@@ -220,10 +220,15 @@ fn meshio_reads_back_every_encoding() {
             Some((0..nq).map(|i| (i % 3) as i32 - 1).collect()),
         ),
     ];
+    // The run writer's six fields: in raw appended data laid out in document order, meshio 5.3 read
+    // `load_N` and `platen_disp_m` swapped (its re-encoded offset of one equals the raw offset of the other).
     let field_data = [
         FieldArray::int("step", &[17]),
         FieldArray::int("relaxation", &[1]),
+        FieldArray::float("lambda", &[3808.946378379985]),
         FieldArray::float("load_N", &[-3808.946378379985]),
+        FieldArray::float("platen_disp_m", &[-3.0438e-4]),
+        FieldArray::float("monitor_m", &[5.467e-5]),
         FieldArray::float("pair", &[f64::NAN, 1e-300]),
     ];
     let files = write_all_encodings(

@@ -503,11 +503,22 @@ pub fn write_vtu_with_fields(
         ),
     };
 
+    // The appended block holds the arrays in reverse document order (the last declared array at offset 0).
+    // Readers go by the offsets, so the order is free; this one is what meshio (5.3) needs: it re-encodes
+    // raw data array by array and looks up each array by its offset among the offsets it has already
+    // rewritten, which in document order would take a rewritten offset for a later raw one and swap values.
+    let appended_bytes: usize = field_arrays
+        .iter()
+        .chain(&point_arrays)
+        .chain(&cell_arrays)
+        .chain([&points, &connectivity, &offsets, &types])
+        .map(Array::appended_bytes)
+        .sum();
     write_atomic(path, move |w| {
         let mut appended: Vec<Array<'_>> = Vec::new();
-        let mut offset = 0usize;
+        let mut end = appended_bytes;
         let mut emit = |w: &mut dyn Write, a, indent| {
-            emit_array(w, a, indent, encoding, &mut offset, &mut appended)
+            emit_array(w, a, indent, encoding, &mut end, &mut appended)
         };
         writeln!(w, "<?xml version=\"1.0\"?>")?;
         writeln!(
@@ -550,7 +561,7 @@ pub fn write_vtu_with_fields(
         if encoding == Encoding::AppendedRaw {
             writeln!(w, "  <AppendedData encoding=\"raw\">")?;
             write!(w, "   _")?;
-            for a in appended {
+            for a in appended.into_iter().rev() {
                 write_binary(w, a)?;
             }
             writeln!(w, "\n  </AppendedData>")?;
@@ -561,13 +572,14 @@ pub fn write_vtu_with_fields(
 }
 
 /// Writes the `<DataArray>` element of `a`; for the appended encoding only the element, with its offset,
-/// and `a` is queued in `appended`.
+/// and `a` is queued in `appended`. `end` is where `a`'s bytes end in the appended block (the arrays are
+/// laid out backwards from the block's end); it moves to where they start.
 fn emit_array<'a>(
     w: &mut dyn Write,
     a: Array<'a>,
     indent: &str,
     encoding: Encoding,
-    offset: &mut usize,
+    end: &mut usize,
     appended: &mut Vec<Array<'a>>,
 ) -> io::Result<()> {
     write!(w, "{indent}<DataArray type=\"{}\"", a.vtk_type)?;
@@ -580,8 +592,8 @@ fn emit_array<'a>(
     }
     match encoding {
         Encoding::AppendedRaw => {
-            writeln!(w, " format=\"appended\" offset=\"{offset}\"/>")?;
-            *offset += 8 + a.count * a.size;
+            *end -= a.appended_bytes();
+            writeln!(w, " format=\"appended\" offset=\"{end}\"/>")?;
             appended.push(a);
         }
         Encoding::Base64 => {
@@ -607,6 +619,13 @@ fn emit_array<'a>(
         }
     }
     Ok(())
+}
+
+impl Array<'_> {
+    /// Bytes in the appended block: the UInt64 byte count and the values.
+    fn appended_bytes(&self) -> usize {
+        8 + self.count * self.size
+    }
 }
 
 /// UInt64 byte count, then the little-endian values.
@@ -706,17 +725,26 @@ mod tests {
         let head = String::from_utf8_lossy(&bytes[..start]);
         assert!(head.contains("header_type=\"UInt64\""));
         let marker = bytes.windows(4).position(|w| w == b"   _").unwrap() + 4;
-        // First appended array: "opening", 3 cells of Float64 → 24 bytes, header 24u64.
-        assert_eq!(&bytes[marker..marker + 8], &24u64.to_le_bytes());
-        let v0 = f64::from_le_bytes(bytes[marker + 8..marker + 16].try_into().unwrap());
-        let v2 = f64::from_le_bytes(bytes[marker + 24..marker + 32].try_into().unwrap());
+        let close = bytes
+            .windows(17)
+            .position(|w| w == b"\n  </AppendedData")
+            .unwrap();
+        let text = String::from_utf8_lossy(&bytes);
+        // Reverse document order: the cell types (declared last; 3 cells of UInt8) start the block, the first
+        // declared array, "opening" (3 cells of Float64: 24 bytes after its 24u64 count), ends it.
+        assert!(text
+            .contains("Name=\"types\" NumberOfComponents=\"1\" format=\"appended\" offset=\"0\""));
+        assert_eq!(&bytes[marker..marker + 8], &3u64.to_le_bytes());
+        let opening = marker + (close - marker - 32);
+        assert!(text.contains(&format!(
+            "Name=\"opening\" NumberOfComponents=\"1\" format=\"appended\" offset=\"{}\"",
+            opening - marker
+        )));
+        assert_eq!(&bytes[opening..opening + 8], &24u64.to_le_bytes());
+        let v0 = f64::from_le_bytes(bytes[opening + 8..opening + 16].try_into().unwrap());
+        let v2 = f64::from_le_bytes(bytes[opening + 24..opening + 32].try_into().unwrap());
         assert!(v0.is_nan());
         assert_eq!(v2, 2.5);
-        let text = String::from_utf8_lossy(&bytes);
-        assert!(text.contains(
-            "Name=\"opening\" NumberOfComponents=\"1\" format=\"appended\" offset=\"0\""
-        ));
-        assert!(text.contains("format=\"appended\" offset=\"32\""));
         assert!(text.trim_end().ends_with("</AppendedData>\n</VTKFile>"));
     }
 
