@@ -96,7 +96,7 @@ pub struct Assembler {
     iface_pos: Vec<[[u32; 16]; 2]>,
     /// Bulk stiffness values in pattern order.
     bulk_values: Vec<f64>,
-    /// Bulk material matrices per material.
+    /// Bulk material matrix of every triangle.
     d_matrices: Vec<nalgebra::Matrix3<f64>>,
     /// Bulk stiffness over all node DOFs (fixed ones included), for internal forces and reactions.
     bulk_full: NodeCsr,
@@ -242,19 +242,19 @@ impl Assembler {
                 p
             })
             .collect();
-        let d_matrices: Vec<_> = model
+        let material_d: Vec<_> = model
             .materials
             .iter()
             .map(|(_, m)| m.matrix(model.analysis))
             .collect();
+        // D is linear in E: the triangle's factor scales its material's matrix
+        let d_matrices: Vec<_> = (0..mesh.triangles.len())
+            .map(|t| material_d[model.triangle_material[t]] * model.triangle_young_factor[t])
+            .collect();
         let mut bulk_values = vec![0.0; pattern.nnz()];
         let mut triplets = Vec::with_capacity(36 * mesh.triangles.len());
         for (t, p) in tri_pos.iter().enumerate() {
-            let k = triangle::stiffness(
-                &model.triangle_coords(t),
-                &d_matrices[model.triangle_material[t]],
-                model.thickness,
-            );
+            let k = triangle::stiffness(&model.triangle_coords(t), &d_matrices[t], model.thickness);
             let dofs = triangle_dofs(mesh.triangles[t]);
             let sc = scales(model, dofs);
             for (idx, &q) in p.iter().enumerate() {
@@ -281,9 +281,9 @@ impl Assembler {
         self.pattern.nnz()
     }
 
-    /// The material matrix of triangle `t`.
-    pub fn d_matrix(&self, model: &Model, t: usize) -> &nalgebra::Matrix3<f64> {
-        &self.d_matrices[model.triangle_material[t]]
+    /// The material matrix of triangle `t` (its material's, times its Young's-modulus factor).
+    pub fn d_matrix(&self, t: usize) -> &nalgebra::Matrix3<f64> {
+        &self.d_matrices[t]
     }
 
     /// Evaluates every interface point for the full node-DOF displacements `u` from the committed states,
@@ -420,7 +420,7 @@ impl Assembler {
             .map(|(t, tri)| {
                 let ue =
                     SVector::<f64, 6>::from_iterator(triangle_dofs(*tri).iter().map(|&d| u[d]));
-                let s = triangle::stress(&model.triangle_coords(t), self.d_matrix(model, t), &ue);
+                let s = triangle::stress(&model.triangle_coords(t), self.d_matrix(t), &ue);
                 [s[0], s[1], s[2]]
             })
             .collect()

@@ -149,6 +149,12 @@ pub struct MaterialSpec {
     /// The law of interfaces in this material (`[materials.NAME.cohesive]`).
     #[serde(default)]
     pub cohesive: Option<CohesiveSpec>,
+    /// `young_heterogeneity = { cov = 0.3, seed = 3 }`: E of every triangle of this material is multiplied by
+    /// one lognormal factor of mean 1 and coefficient of variation `cov` (seeded, reproducible; ν unchanged).
+    /// The grain-scale stiffness contrast of a real rock: it makes the stress under a uniform load
+    /// heterogeneous, with local tension in compression. Interface stiffnesses keep the mean E.
+    #[serde(default)]
+    pub young_heterogeneity: Option<HeterogeneitySpec>,
 }
 
 /// Which interior edges get an interface.
@@ -768,12 +774,21 @@ impl Case {
                 ));
             }
         }
-        if let Some(h) = &self.interfaces.heterogeneity {
+        let scatters = self
+            .materials
+            .iter()
+            .filter_map(|(n, m)| {
+                m.young_heterogeneity
+                    .map(|h| (format!("materials.{n}.young_heterogeneity.cov"), h))
+            })
+            .chain(
+                self.interfaces
+                    .heterogeneity
+                    .map(|h| ("interfaces.heterogeneity.cov".to_string(), h)),
+            );
+        for (key, h) in scatters {
             if !(h.cov.is_finite() && (0.0..=2.0).contains(&h.cov)) {
-                return Err(self.invalid(
-                    "interfaces.heterogeneity.cov",
-                    format!("must lie in [0, 2], got {}", h.cov),
-                ));
+                return Err(self.invalid(key, format!("must lie in [0, 2], got {}", h.cov)));
             }
         }
         for (i, s) in self.supports.iter().enumerate() {

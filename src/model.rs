@@ -226,6 +226,8 @@ pub struct Model {
     pub materials: Vec<(String, Elastic)>,
     /// Material of every triangle (index into `materials`).
     pub triangle_material: Vec<usize>,
+    /// Factor on the Young's modulus of every triangle (1 unless its material has `young_heterogeneity`).
+    pub triangle_young_factor: Vec<f64>,
     /// Reference frame of every interface.
     pub frames: Vec<InterfaceFrame>,
     /// Law of every interface.
@@ -344,6 +346,7 @@ pub fn build_model(case: &Case, mesh: LacedMesh) -> Result<Model, CaseError> {
         .iter()
         .map(|&r| region_material[r])
         .collect();
+    let triangle_young_factor = young_factors(case, &materials, &triangle_material)?;
 
     // Interface laws.
     let mut warnings = Vec::new();
@@ -665,6 +668,7 @@ pub fn build_model(case: &Case, mesh: LacedMesh) -> Result<Model, CaseError> {
         thickness,
         materials,
         triangle_material,
+        triangle_young_factor,
         frames,
         laws,
         dofs,
@@ -827,8 +831,7 @@ fn interface_laws(
     }
     if let Some(h) = &case.interfaces.heterogeneity {
         if h.cov > 0.0 {
-            let s2 = (1.0 + h.cov * h.cov).ln();
-            let dist = LogNormal::new(-0.5 * s2, s2.sqrt())
+            let dist = unit_mean_lognormal(h.cov)
                 .map_err(|e| case.invalid("interfaces.heterogeneity", e.to_string()))?;
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(h.seed);
             for (i, law) in laws.iter_mut().enumerate() {
@@ -845,6 +848,41 @@ fn interface_laws(
         }
     }
     Ok(laws)
+}
+
+/// A lognormal sampler of mean 1 and coefficient of variation `cov` > 0.
+fn unit_mean_lognormal(cov: f64) -> Result<LogNormal<f64>, rand_distr::NormalError> {
+    let s2 = (1.0 + cov * cov).ln();
+    LogNormal::new(-0.5 * s2, s2.sqrt())
+}
+
+/// Per-triangle factors on E: one seeded lognormal draw per triangle of every material with
+/// `young_heterogeneity`, in triangle order (so a material's draws do not depend on other materials).
+fn young_factors(
+    case: &Case,
+    materials: &[(String, Elastic)],
+    triangle_material: &[usize],
+) -> Result<Vec<f64>, CaseError> {
+    let mut factors = vec![1.0; triangle_material.len()];
+    for (m, (name, _)) in materials.iter().enumerate() {
+        let Some(h) = case.materials[name].young_heterogeneity else {
+            continue;
+        };
+        if h.cov == 0.0 {
+            continue;
+        }
+        let key = format!("materials.{name}.young_heterogeneity");
+        let dist = unit_mean_lognormal(h.cov).map_err(|e| case.invalid(&key, e.to_string()))?;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(h.seed);
+        for (f, _) in factors
+            .iter_mut()
+            .zip(triangle_material)
+            .filter(|(_, &tm)| tm == m)
+        {
+            *f = dist.sample(&mut rng);
+        }
+    }
+    Ok(factors)
 }
 
 fn stiffness_report(

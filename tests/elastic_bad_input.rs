@@ -180,6 +180,13 @@ const EXPECTED: &[(&str, &[&str])] = &[
         &["`control.monitor`", "indirect control needs a monitor"],
     ),
     (
+        "young_heterogeneity_negative",
+        &[
+            "`materials.rock.young_heterogeneity.cov`",
+            "must lie in [0, 2], got -0.2",
+        ],
+    ),
+    (
         "crack_span_above_one",
         &["`stop.crack_span`", "must lie in (0, 1], got 1.5"],
     ),
