@@ -44,7 +44,8 @@
 //! - `ucs_post_peak_is_traced_to_20_percent_of_the_peak`: the coarse UCS (without relaxation) stops at step
 //!   320 at 43.8 % of the peak ("could not be completed by any control mode").
 //! - `ucs_tension_cracks_dominate_before_the_peak`: no interface is fully cracked at the peak (0 against 0);
-//!   of the softening ones 2 are tension- and 18 shear-dominated.
+//!   of the softening ones 2 are tension- and 18 shear-dominated. On the committed mesh with E scattered per
+//!   triangle (`cases/ucs_scatter.toml`, cov 0.3) 11 of 588 are tension-dominated; at cov 1.0, 67 of 687.
 
 use czfem::case::Case;
 use czfem::mesh::LacedMesh;
@@ -657,7 +658,7 @@ fn ucs_frictionless_post_peak_is_traced_to_20_percent_of_the_peak() {
 /// The summary's fully cracked counts at the peak step: tension-dominated (Σκ_n ≥ Σκ_s) must outnumber
 /// shear-dominated ones. The softening interfaces at the peak (from the peak VTU's `mode`) are printed too.
 #[test]
-#[ignore = "known, issue 6 open: with SR1 no interface is fully cracked at the UCS peak and the softening ones are shear-dominated; run with --ignored"]
+#[ignore = "known, issue 6 open: with SR1 no interface is fully cracked at the UCS peak and the softening ones are shear-dominated, also with E scattered per triangle (cov 0.3-1.0) or compliant interfaces (docs/results_ucs.md, Bulk stiffness scatter); run with --ignored"]
 fn ucs_tension_cracks_dominate_before_the_peak() {
     let r = &runs().ucs;
     let s = &r.result.summary;
