@@ -12,6 +12,9 @@
 //! below 20 % of the peak;
 //! the ledger, damping work included, closes to 1 % at every step; the damping work is a minor part of the
 //! dissipated energy (below 25 %; 3–6 % measured: the snap releases energy the cracks do not consume).
+//!
+//! Second case: a jump of the equilibrium at the held control (`solver::path::JUMP_INCREMENT_RATIO`) on the
+//! UCS specimen with interfaces soft in shear, taken as a relaxation step.
 
 use czfem::output::pvd::step_file_name;
 use czfem::run::RunResult;
@@ -121,4 +124,89 @@ fn relaxation_carries_the_coarse_disc_through_its_snap_to_20_percent() {
         s.relaxation_dissipated_J,
         s.dissipated_J
     );
+}
+
+/// `cases/ucs.toml` with interfaces soft in shear (kn = 4e12, ks = 2e11 Pa/m: 1/200 of SR1's shear
+/// stiffness on these 2.5 mm edges) and the 80 % stop, with relaxation steps or without.
+fn soft_shear_ucs(relaxation: bool) -> RunResult {
+    let mut case =
+        czfem::case::Case::load(&common::root().join("cases/ucs.toml")).expect("ucs.toml");
+    let cohesive = case
+        .materials
+        .get_mut("sr1")
+        .and_then(|m| m.cohesive.as_mut())
+        .expect("sr1 has a cohesive law");
+    cohesive.stiffness = czfem::law::spec::StiffnessSpec::Explicit { kn: 4e12, ks: 2e11 };
+    case.control.relaxation = relaxation;
+    case.stop.load_fraction = Some(0.8);
+    let tag = if relaxation { "jump" } else { "jump_plain" };
+    common::run_quiet(&case, None, "relaxation", tag)
+}
+
+/// A jump of the equilibrium (`solver::path::JUMP_INCREMENT_RATIO`): on the soft-shear UCS specimen, from
+/// step 76 on, indirect steps converge on an equilibrium a finite distance away at the held lateral
+/// expansion, with an energy imbalance of 1.1e-2 J that stays as the increment shrinks tenfold at a time.
+/// Without relaxation the step is retried smaller until it creeps and the stall rule stops the run near
+/// 12 MPa. With relaxation the jump is taken as a relaxation step and its imbalance booked as the energy the
+/// snap released: the run completes past its peak (14.2 MPa measured) with the ledger closed. Checked: the
+/// plain run stalls; the two paths agree up to the first jump; the jump steps are flagged as relaxation
+/// steps, none is the peak; the booked energy (relaxation_J) is positive, the sum of the jump steps'
+/// imbalances, and a small part of the dissipation; the ledger closes to 1e-3 at every step.
+#[test]
+fn a_jump_of_the_equilibrium_at_the_held_control_is_taken_as_a_relaxation_step() {
+    let (plain, jumped) = common::without_and_with(soft_shear_ucs);
+    let s = &jumped.summary;
+    eprintln!(
+        "without relaxation: `{}` at {:.4e} N; with: `{}`, jump steps {:?}, booked {:.3e} J of {:.3e} J \
+         dissipated, peak {:.4e} N at step {}, largest |imbalance| {:.2e}",
+        plain.summary.status,
+        plain.summary.peak_load_N,
+        s.status,
+        s.relaxation_steps,
+        s.relaxation_dissipated_J,
+        s.dissipated_J,
+        s.peak_load_N,
+        s.peak_step,
+        s.energy_imbalance_max_rel
+    );
+    assert!(
+        plain.summary.status.starts_with("stopped: stalled"),
+        "the plain run no longer stalls: `{}`",
+        plain.summary.status
+    );
+    assert!(plain.summary.relaxation_steps.is_empty());
+    assert_eq!(s.status, "completed");
+    let jumps = &s.relaxation_steps;
+    let first = *jumps.first().expect("the soft-shear specimen jumps");
+    let (a, b) = (&plain.outcome.records, &jumped.outcome.records);
+    for (x, y) in a.iter().zip(b).take(first) {
+        assert_eq!(
+            (x.step, x.load_n, x.monitor_m),
+            (y.step, y.load_n, y.monitor_m)
+        );
+    }
+    for &j in jumps {
+        assert_eq!(b[j].control_mode, "relaxation", "step {j}");
+        assert_ne!(j, s.peak_step, "a jump is not the peak");
+    }
+    assert!(s.peak_load_N > plain.summary.peak_load_N);
+    assert!(s.relaxation_dissipated_J > 0.0);
+    assert!(s.relaxation_dissipated_J < 0.1 * s.dissipated_J);
+    // the booking is each jump's own imbalance: W − S − D over the jump step, in path.csv's cumulative columns
+    let booked: f64 = jumps
+        .iter()
+        .map(|&j| {
+            let (x, y) = (&b[j - 1], &b[j]);
+            (y.external_work_j - x.external_work_j)
+                - (y.stored_j - x.stored_j)
+                - (y.dissipated_j - x.dissipated_j)
+        })
+        .sum();
+    assert!(
+        (booked - s.relaxation_dissipated_J).abs() <= 1e-9 * s.external_work_J,
+        "booked {booked:e} J against relaxation_J {:e} J",
+        s.relaxation_dissipated_J
+    );
+    let (worst, at) = common::largest_energy_imbalance(b);
+    assert!(worst < 1e-3, "imbalance {worst:e} at step {at}");
 }

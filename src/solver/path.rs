@@ -236,6 +236,14 @@ pub const RELAX_GAMMA_MAX: f64 = 1e6;
 /// Relaxations in a row that end where they started (load factor and dissipation unchanged to 1e-9) after
 /// which the run stops: the committed state is an equilibrium from which no step converges.
 pub const RELAX_MAX_IN_A_ROW: usize = 3;
+/// With `control.relaxation`: a converged step whose energy imbalance did not halve while its increment
+/// shrank to this fraction of the previous attempt's is a **jump**: Newton converged on an equilibrium a
+/// finite distance from the committed one at (almost) the same control value, where the trapezoid rule
+/// for the external work cannot be exact however small the increment. The structure snapped; the step is
+/// taken as a relaxation step (one that lands on an equilibrium at once), and its imbalance, when positive
+/// (work in excess of what was stored and dissipated), booked as the energy the snap released
+/// (`relaxation_J`), as relaxation steps book their damping.
+pub const JUMP_INCREMENT_RATIO: f64 = 0.2;
 /// Most relaxation steps of one relaxation; beyond, the run stops (no equilibrium found at that control).
 pub const RELAX_MAX_STEPS: usize = 2000;
 
@@ -722,6 +730,8 @@ impl<'m, 'o> Runner<'m, 'o> {
         let mut step_cuts = 0;
         let mut failures_in_mode = 0;
         let mut accuracy_retries = 0;
+        // (mode, increment, |imbalance| in J) of the step's last rejection by the energy accuracy
+        let mut last_rejection: Option<(Mode, f64, f64)> = None;
         let mut attempts = 0;
         loop {
             let step = self.records.len();
@@ -870,7 +880,27 @@ impl<'m, 'o> Runner<'m, 'o> {
                     } else {
                         allowed
                     };
-                    if error.abs() > allowed && accuracy_retries < 12 {
+                    let jump = error > allowed
+                        && self.ctl.relaxation
+                        && relaxing.is_none()
+                        && !rescue
+                        && last_rejection.is_some_and(|(mode, size, e)| {
+                            mode == plan.mode
+                                && plan.size <= JUMP_INCREMENT_RATIO * size
+                                && error.abs() >= 0.5 * e
+                        });
+                    if jump {
+                        self.observer.message(&format!(
+                            "step {step}: {} control, increment {:.3e}: the energy imbalance {error:.3e} J \
+                             does not shrink with the increment; the equilibrium jumps at the held control \
+                             (a snap), taken as a relaxation step",
+                            plan.mode.name(),
+                            plan.size
+                        ));
+                    } else if error.abs() > allowed {
+                        last_rejection = Some((plan.mode, plan.size, error.abs()));
+                    }
+                    if error.abs() > allowed && accuracy_retries < 12 && !jump {
                         accuracy_retries += 1;
                         self.accuracy_rejections += 1;
                         let factor = (0.9 * (allowed / error.abs()).sqrt()).clamp(0.1, 0.7);
@@ -921,6 +951,7 @@ impl<'m, 'o> Runner<'m, 'o> {
                     step_cuts = 0;
                     failures_in_mode = 0;
                     self.schedule.next = plan.schedule_next;
+                    last_rejection = None;
                     let damping_work = match relaxing {
                         Some(_) => self.damping_work(&damping_force, &start.a, &trial.a),
                         None => 0.0,
@@ -928,6 +959,12 @@ impl<'m, 'o> Runner<'m, 'o> {
                     self.commit(trial, &start, dw, rescue.then_some(plan.target));
                     self.ledger.external_work += damping_work;
                     self.ledger.relaxation += damping_work;
+                    if jump {
+                        // Both ends are equilibria, so dw estimates the loads' work along the snap; what
+                        // neither the cracks dissipated nor the structure stored was released by it.
+                        self.ledger.relaxation += error;
+                        self.relaxation_steps.push(step);
+                    }
                     let relaxed =
                         relaxing.is_some() && self.relax_done(damping_force, step, iterations);
                     self.newton_iterations += iterations;
@@ -957,10 +994,10 @@ impl<'m, 'o> Runner<'m, 'o> {
                         }
                     }
                     let mut rec = self.record(step, iterations, plan.size);
-                    if relaxing.is_some() {
+                    if relaxing.is_some() || jump {
                         rec.control_mode = "relaxation";
                     }
-                    let is_peak = rec.load_n > self.peak_load && relaxing.is_none();
+                    let is_peak = rec.load_n > self.peak_load && relaxing.is_none() && !jump;
                     let step_dissipation = dd;
                     self.emit(rec, is_peak)?;
                     if relaxing.is_some() {
