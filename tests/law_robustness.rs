@@ -117,6 +117,17 @@ proptest! {
     }
 }
 
+/// A returned point lies on or inside its surface and, evaluated again at the same jump, stays elastic.
+fn assert_settled(p: &GbkParams, r: &czfem::law::gbk::GbkResponse, v: Vector2<f64>) {
+    let f = gbk_yield(p, r.traction, r.state.kappa);
+    assert!(
+        f <= gbk_yield_tolerance(p, &r.state, v, r.traction),
+        "F = {f:e} for {r:?}"
+    );
+    let again = gbk_update(p, &r.state, v).expect("the returned state re-evaluates");
+    assert_eq!(again.regime, Regime::Elastic);
+}
+
 /// The history proptest found (CI, 2026-12-14; kept in law_robustness.proptest-regressions): an exponential
 /// crack opened until its strengths are nearly, not exactly, exhausted (D = 1, κ = 6.0e-4 m), closed to
 /// σ_tr = 0 and then slid under a shear trial of −4.5e8 Pa. The ramp return lands 1e-6 Pa below σ = 0; the
@@ -144,12 +155,7 @@ fn open_crack_with_a_huge_shear_trial_returns_to_the_sigma_zero_corner() {
     assert_eq!(r.traction.x, 0.0, "{r:?}");
     assert!(r.traction.y < 0.0 && r.traction.y > -1e-3 * p.c0(), "{r:?}");
     assert!(r.dissipation >= 0.0 && r.state.kappa > q.kappa, "{r:?}");
-    assert!(
-        gbk_yield(&p, r.traction, r.state.kappa)
-            <= gbk_yield_tolerance(&p, &r.state, v, r.traction)
-    );
-    let again = gbk_update(&p, &r.state, v).expect("the returned state re-evaluates");
-    assert_eq!(again.regime, Regime::Elastic);
+    assert_settled(&p, &r, v);
 }
 
 /// The second history proptest found (20 000 cases, 2026-12-15): 2.4 cm of accumulated slip on an exponential
@@ -180,12 +186,7 @@ fn exhausted_exponential_crack_under_tension_returns_to_the_apex() {
         "{r:?}"
     );
     assert!(r.state.open && r.state.d == 1.0, "{r:?}");
-    assert!(
-        gbk_yield(&p, r.traction, r.state.kappa)
-            <= gbk_yield_tolerance(&p, &r.state, v, r.traction)
-    );
-    let again = gbk_update(&p, &r.state, v).expect("the returned state re-evaluates");
-    assert_eq!(again.regime, Regime::Elastic);
+    assert_settled(&p, &r, v);
 }
 
 /// How often the tolerated local failure of huge increments actually happens (reported, bounded).
