@@ -10,6 +10,7 @@
 mod common;
 
 use common::*;
+use czfem::element::triangle::signed_area;
 
 const YOUNG: f64 = 5e9;
 const POISSON: f64 = 0.25;
@@ -72,11 +73,6 @@ fn compress(scatter: &str) -> (f64, Vec<[f64; 3]>, czfem::model::Model) {
     (modulus, sol.stresses, model)
 }
 
-fn area(model: &czfem::model::Model, t: usize) -> f64 {
-    let [a, b, c] = model.triangle_coords(t);
-    0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1])).abs()
-}
-
 #[test]
 fn factors_are_a_seeded_unit_mean_lognormal() {
     let model = |s: &str| model_of(&parse_case(&ucs_elastic(s)));
@@ -116,7 +112,7 @@ fn apparent_modulus_lies_between_the_reuss_and_voigt_means() {
     let f = &model.triangle_young_factor;
     let (mut a, mut af, mut a_over_f) = (0.0, 0.0, 0.0);
     for (t, &ft) in f.iter().enumerate() {
-        let at = area(&model, t);
+        let at = signed_area(&model.triangle_coords(t)).abs();
         a += at;
         af += at * ft;
         a_over_f += at / ft;
