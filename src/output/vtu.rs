@@ -271,6 +271,15 @@ struct Array<'a> {
     values: Box<dyn Iterator<Item = Scalar> + 'a>,
 }
 
+/// VTK type name and byte size of a data array's values: Int32 or Float64.
+fn value_type(int: bool) -> (&'static str, usize) {
+    if int {
+        ("Int32", 4)
+    } else {
+        ("Float64", 8)
+    }
+}
+
 /// Values of `v` with `c` components, padded to 3 when `c == 2`.
 fn padded<'a>(v: &'a Values, c: usize) -> Box<dyn Iterator<Item = Scalar> + 'a> {
     match (v, c) {
@@ -363,11 +372,11 @@ pub fn write_vtu_with_fields(
         if n == 0 {
             return Err(invalid(format!("field array \"{}\" has no values", a.name)));
         }
-        let int = a.values.is_int();
+        let (vtk_type, size) = value_type(a.values.is_int());
         field_arrays.push(Array {
             name: Some(a.name.clone()),
-            vtk_type: if int { "Int32" } else { "Float64" },
-            size: if int { 4 } else { 8 },
+            vtk_type,
+            size,
             components: 1,
             tuples: Some(n),
             count: n,
@@ -384,11 +393,11 @@ pub fn write_vtu_with_fields(
             )));
         }
         check_len(&a.name, "points", np * a.components, a.values.len())?;
-        let int = a.values.is_int();
+        let (vtk_type, size) = value_type(a.values.is_int());
         point_arrays.push(Array {
             name: Some(a.name.clone()),
-            vtk_type: if int { "Int32" } else { "Float64" },
-            size: if int { 4 } else { 8 },
+            vtk_type,
+            size,
             components: written_components(a.components),
             tuples: None,
             count: np * written_components(a.components),
@@ -437,10 +446,11 @@ pub fn write_vtu_with_fields(
             .as_ref()
             .map_or_else(|| fill(nt), |v| padded(v, c));
         let quad = a.quads.as_ref().map_or_else(|| fill(nq), |v| padded(v, c));
+        let (vtk_type, size) = value_type(int);
         cell_arrays.push(Array {
             name: Some(a.name.clone()),
-            vtk_type: if int { "Int32" } else { "Float64" },
-            size: if int { 4 } else { 8 },
+            vtk_type,
+            size,
             components: wc,
             tuples: None,
             count: (nt + nq) * wc,
