@@ -24,7 +24,7 @@
 //!   mesh nodes) runs from y ≥ +0.75 R to y ≤ −0.75 R, its part within |y| ≤ R/2 inside |x| < R/5; the
 //!   energy imbalance (damping work of relaxation steps included) stays below 1 % at every step; the second
 //!   run gives the same summary.json (timing and memory fields aside) and the same path.csv.
-//! - UCS: P/(Wt) ≥ 3 × the coarse Brazilian strength; the stiffness lost to the interfaces within model.md's
+//! - UCS: P/(Wt) ≥ 3 × the coarse Brazilian strength; the stiffness lost to the interfaces within the series
 //!   compliance estimate, with the tolerance stated at the test; the effective modulus consistent with it;
 //!   the path passes the peak with implicit steps only (no rescue step) and falls below half of it, with the
 //!   energy imbalance below 1 % at every step; the run completes to 20 % of the peak; at the peak more fully
@@ -517,7 +517,7 @@ fn ucs_strength_is_at_least_three_brazilian_strengths() {
     assert!(ucs >= 3.0 * bz, "UCS/Brazilian = {:.2} < 3", ucs / bz);
 }
 
-/// model.md estimates the stiffness an all-edge mesh keeps as 1/(1 + √3/α), i.e. an artificial compliance
+/// The series estimate of docs/cohesive_law.md gives the stiffness an all-edge mesh keeps as 1/(1 + √3/α), i.e. an artificial compliance
 /// c = E/E_eff − 1 = √3/α. validation/README.md measures more: c·α = 2.23 on the disc, 2.36 on a gmsh block
 /// and 2.65 on the structured anti-diagonal pattern, because the estimate treats k_s = αG/h like k_n. So the
 /// measured stiffness ratio must lie at or below the estimate, and its compliance at most 1.6 × √3/α (the
@@ -542,7 +542,7 @@ fn ucs_modulus_matches_the_compliance_prediction() {
     let estimate = 3f64.sqrt() / alpha;
     let lowest = 1.0 / (1.0 + 1.6 * estimate);
     eprintln!(
-        "ucs: α = {:.3}…{alpha:.3}; stiffness ratio {ratio:.4} (model.md {predicted:.4}, tolerance down to \
+        "ucs: α = {:.3}…{alpha:.3}; stiffness ratio {ratio:.4} (series estimate {predicted:.4}, tolerance down to \
          {lowest:.4}); compliance × α = {:.3} ({:.2} × √3); E_eff = {:.4} GPa = {:.4} E', continuum {:.4} E'",
         s.interface_alpha_min.unwrap_or(f64::NAN),
         compliance * alpha,
@@ -561,11 +561,11 @@ fn ucs_modulus_matches_the_compliance_prediction() {
     );
     assert!(
         ratio <= predicted,
-        "stiffness ratio {ratio:.4} above model.md's estimate {predicted:.4}"
+        "stiffness ratio {ratio:.4} above the series estimate {predicted:.4}"
     );
     assert!(
         ratio >= lowest,
-        "stiffness ratio {ratio:.4}: compliance {:.2} × model.md's estimate (limit 1.6)",
+        "stiffness ratio {ratio:.4}: compliance {:.2} × the series estimate (limit 1.6)",
         compliance / estimate
     );
     let continuum = modulus / ratio / plane;

@@ -16,7 +16,7 @@
 //!   field is exact. Vertical interfaces (`n_x − 1` per row) carry `(σ, 0)`, horizontal ones nothing,
 //!   diagonals (length √2 h) `t_n = σ/2`, `|t_s| = σ/2`, hence
 //!   `E_eff/E = 1/(1 + [(n_x − 1)/n_x + (1 + E/G)/2]/α)`, matched to round-off (1e-10 on E_eff/E).
-//! - Unstructured (gmsh) mesh: the measured ratio lies below the bound and is compared with model.md's
+//! - Unstructured (gmsh) mesh: the measured ratio lies below the bound and is compared with the series
 //!   estimate `1/(1 + √3/α)` (which treats k_s like k_n); an isotropic edge population of an equilateral
 //!   mesh gives `c ≈ (√3/4)(3 + E/G)/α` instead (2.38/α at ν = 0.25).
 
@@ -202,7 +202,7 @@ value = [{s:e}, 0.0]
         let isotropic = 0.25 * 3f64.sqrt() * (3.0 + E / g_modulus()) / alpha;
         println!(
             "unstructured α = {alpha}: {} triangles, E_eff/E = {:.6} (compliance ×α = {:.4}); bound ×α = {:.4}; \
-             model.md 1/(1+√3/α) = {:.6}; isotropic estimate ×α = {:.4}",
+             series estimate 1/(1+√3/α) = {:.6}; isotropic estimate ×α = {:.4}",
             model.mesh.triangles.len(),
             1.0 / (1.0 + measured),
             measured * alpha,
@@ -216,7 +216,7 @@ value = [{s:e}, 0.0]
         );
         // The mesh relaxes little below the homogeneous field: the bound is within 10 % of the measurement.
         assert!(measured > 0.9 * bound, "{measured} vs bound {bound}");
-        // model.md's estimate ignores the weaker shear springs (k_s = αG/h): the measured compliance lies
+        // the series estimate ignores the weaker shear springs (k_s = αG/h): the measured compliance lies
         // between it and the isotropic estimate with k_s, within the mesh's departure from equilateral.
         assert!(
             measured > model_md && measured < 1.15 * isotropic,

@@ -12,7 +12,7 @@
 //!    1e-8 of the largest displacement, reactions to 1e-8. The reference's own forward-error estimate is
 //!    2e-12 (α = 50) and 1e-10 (α = 1000).
 //! 3. The difference between the two is the artificial compliance of the interfaces: the stiffness ratio
-//!    K_laced/K_P1 is compared with model.md's `1/(1 + √3/α)` and with the first-order prediction
+//!    K_laced/K_P1 is compared with the series estimate `1/(1 + √3/α)` and with the first-order prediction
 //!    `1/(1 + W_if/W)` where `W_if` is the energy the interfaces would store under the P1 stress field
 //!    (edge tractions from the mean stress of the two adjacent cells) and `W` the P1 strain energy.
 
@@ -305,7 +305,7 @@ fn laced_disc_matches_dg_and_shows_the_artificial_compliance() {
             want / json_number(&reference("disc_p1_summary.json"), &["reaction_top_jaw_N"]);
         println!(
             "α = {alpha}: K_laced/K_P1 = {ratio:.8} (compliance ×α = {:.4}); FEniCSx {fenicsx_ratio:.8}; \
-             first-order prediction {first_order:.8} (×α = {:.4}); model.md 1/(1+√3/α) = {model_md:.8}",
+             first-order prediction {first_order:.8} (×α = {:.4}); series estimate 1/(1+√3/α) = {model_md:.8}",
             (1.0 / ratio - 1.0) * alpha,
             (1.0 / first_order - 1.0) * alpha
         );
@@ -318,7 +318,7 @@ fn laced_disc_matches_dg_and_shows_the_artificial_compliance() {
             (c_measured - c_predicted).abs() < 0.02 * c_predicted,
             "α = {alpha}: compliance {c_measured} vs first order {c_predicted}"
         );
-        // model.md's estimate (k_s treated like k_n) underestimates the compliance of this mesh.
+        // the series estimate (k_s treated like k_n) underestimates the compliance of this mesh.
         assert!(ratio < model_md && c_measured < 1.5 * (1.0 / model_md - 1.0));
     }
 }

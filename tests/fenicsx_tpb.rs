@@ -8,7 +8,7 @@
 //! interpolation of the other code's curve; kinks of the piecewise-linear curve (a ligament point changing
 //! regime) between two steps make that the dominant error.
 //!
-//! czfem's dissipated energy is a sum of per-step increments of the law (model.md step 6, a backward-Euler
+//! czfem's dissipated energy is a sum of per-step increments of the law (the dissipation rule of docs/cohesive_law.md, a backward-Euler
 //! rule), first order in the step; the reference's is the state function `∫(W − ψ) t`. The ledger is checked
 //! against the reference to 1 % at the case's 1.5 µm step, its first-order convergence by a second run at
 //! 3 µm (Richardson extrapolation), and `W_ext − stored` (a state quantity) to 0.1 %.

@@ -1,4 +1,4 @@
-//! Law-point checks of every closed form of model.md ("Closed forms the tests must hit") for SR1, a strongly
+//! Law-point checks of every closed form of docs/cohesive_law.md ("Closed forms") for SR1, a strongly
 //! frictional set and a capped set (c0 < μσt0), each with the three softening shapes.
 
 mod law_common;

@@ -10,7 +10,7 @@ use czfem::law::spec::CohesiveSpec;
 pub const KN: f64 = 2.5e13;
 pub const KS: f64 = 1.0e13;
 
-/// SR1 of model.md with the given shape.
+/// SR1 of docs/cohesive_law.md with the given shape.
 pub fn sr1_spec(shape: Softening) -> CohesiveSpec {
     CohesiveSpec {
         softening: shape,

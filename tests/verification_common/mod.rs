@@ -37,7 +37,7 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// SR1 of model.md with `shape`.
+/// SR1 of docs/cohesive_law.md with `shape`.
 pub fn sr1(shape: Softening) -> CohesiveSpec {
     CohesiveSpec {
         softening: shape,

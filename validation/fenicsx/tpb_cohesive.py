@@ -10,7 +10,7 @@ coordinates bit for bit), solved in dolfinx 0.5 with
   * symmetry: the ligament is a boundary on which the cohesive traction sigma(g) acts in +x on
     the left half, with the full-beam opening g = u_x(right) - u_x(left) = -2 u_x(left half);
     no shear traction (the symmetric solution has no tangential jump);
-  * the cohesive law = the GBK law of shared/model.md in pure Mode I with LINEAR softening, for
+  * the cohesive law = the GBK law of docs/cohesive_law.md in pure Mode I with LINEAR softening, for
     monotonic opening:  sigma = kn g (g <= g0 = st0/kn, and contact for g < 0),
     sigma = st0 (w - g)/(w - g0) for g0 < g < w (w = 2 GfI/st0), sigma = 0 for g >= w;
   * the ligament integral with the trapezoid (2-point Newton-Cotes) rule: points at the ligament
@@ -88,7 +88,7 @@ def work_np(g):
 
 
 def stored_np(g, beta):
-    """Stored energy density psi (J/m^2) of model.md's elastic rule at the state reached by
+    """Stored energy density psi (J/m^2) of the law's elastic rule at the state reached by
     monotonic opening to g: psi = 1/2 sigma (g - u_pn), u_pn = beta (g - sigma/kn)."""
     g = np.asarray(g, dtype=float)
     s = sigma_np(g)
@@ -501,7 +501,7 @@ def main():
         "on the beam = 2 x half-model reaction (negative = down); P_full_N = -Fy_full_N (load, positive);",
         "cmod_m: opening g = u_x(right) - u_x(left) at the ligament bottom (0.11, 0);",
         f"dissipated_J: int_ligament (W(g) - psi(g)) t with czfem's plastic_fraction beta = {BETA}, W = int sigma dg,",
-        "psi = 1/2 sigma (g - beta (g - sigma/kn)) (model.md's stored energy after monotonic opening);",
+        "psi = 1/2 sigma (g - beta (g - sigma/kn)) (the law's stored energy after monotonic opening);",
         "dissipated_beta0_J / _beta1_J: the same for beta = 0 / 1 (all equal GfI per area at full separation);",
         "external_work_J: trapezoid sum of Fy du_y; bulk_energy_J: strain energy; interface_stored_J: int psi t;",
         "cohesive_work_J: int W(g) t; residual_N: 2-norm of the half model's free-dof residual at convergence;",
