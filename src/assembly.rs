@@ -7,8 +7,8 @@
 //! element or per iteration.
 
 use crate::element::triangle;
-use crate::law::gbk::LawError;
 use crate::law::gbk::{GbkResponse, GbkState, Regime, TrialBranch};
+use crate::law::LawError;
 use crate::linsolve::{Pattern, SolveError};
 use crate::model::{DofSlot, Model};
 use nalgebra::{Matrix2, SVector, Vector2};

@@ -142,7 +142,10 @@ fn dispatch(command: Command) -> Result<()> {
                 },
             )?;
             if !quiet {
-                println!("{}", czfem::output::report::final_report(&result));
+                println!(
+                    "{}",
+                    czfem::output::report::final_report(&result.summary, &result.out_dir)
+                );
             }
             if !result.outcome.completed {
                 bail!("run {}: {}", result.summary.case, result.summary.status);

@@ -7,16 +7,16 @@
 
 use crate::case::{
     Case, CaseError, Component, InsertKeyword, InsertSpec, LoadKind, LoadScale, MonitorSpec,
-    PlatenFriction,
+    PlatenFriction, ReportSpec,
 };
 use crate::element::interface::InterfaceFrame;
 use crate::law::elastic::{Analysis, Elastic};
-use crate::law::gbk::LawError;
 use crate::law::gbk::{
     gbk_extrapolated, gbk_held_elastic, gbk_inelastic_increment, gbk_stored_energy, gbk_update,
     GbkParams, GbkResponse, GbkState,
 };
 use crate::law::spec::{CohesiveSpec, LawKind};
+use crate::law::LawError;
 use crate::mesh::{InsertRule, LacedMesh};
 use nalgebra::{Matrix2, Vector2};
 use rand::SeedableRng;
@@ -265,6 +265,21 @@ impl Model {
     /// Node coordinates of triangle `t`.
     pub fn triangle_coords(&self, t: usize) -> [[f64; 2]; 3] {
         self.mesh.triangles[t].map(|n| self.mesh.coords[n])
+    }
+
+    /// Specimen width (disc diameter or UCS width) and height (m), from `[report]` or the mesh's bounding box.
+    pub fn specimen_size(&self, report: &ReportSpec) -> (f64, f64) {
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for x in &self.mesh.coords {
+            for c in 0..2 {
+                lo[c] = lo[c].min(x[c]);
+                hi[c] = hi[c].max(x[c]);
+            }
+        }
+        (
+            report.specimen_width.unwrap_or(hi[0] - lo[0]),
+            report.specimen_height.unwrap_or(hi[1] - lo[1]),
+        )
     }
 
     /// Human description of equation `eq`: node copy, component and position.

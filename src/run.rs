@@ -253,7 +253,7 @@ pub fn run(case: &Case, options: &RunOptions) -> Result<RunResult, Error> {
             }
         }
     }
-    let (width, height) = specimen_size(case, &model);
+    let (width, height) = model.specimen_size(&case.report);
     let thickness = model.thickness;
     let young = model.materials.first().map_or(0.0, |m| m.1.young);
     match case.report.test {
@@ -304,21 +304,6 @@ fn records_fallback(model: &Model) -> StepRecord {
         energy_imbalance_rel: 0.0,
         relaxation_j: 0.0,
     }
-}
-
-/// Specimen width (disc diameter or UCS width) and height (m), from `[report]` or the mesh's bounding box.
-pub fn specimen_size(case: &Case, model: &Model) -> (f64, f64) {
-    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for x in &model.mesh.coords {
-        for c in 0..2 {
-            lo[c] = lo[c].min(x[c]);
-            hi[c] = hi[c].max(x[c]);
-        }
-    }
-    (
-        case.report.specimen_width.unwrap_or(hi[0] - lo[0]),
-        case.report.specimen_height.unwrap_or(hi[1] - lo[1]),
-    )
 }
 
 /// Whether any interface of the model has a cohesive (GBK) law.

@@ -50,7 +50,7 @@
 use czfem::case::Case;
 use czfem::mesh::LacedMesh;
 use czfem::output::pvd::step_file_name;
-use czfem::run::{specimen_size, RunResult};
+use czfem::run::RunResult;
 use std::path::Path;
 use std::sync::OnceLock;
 use std::time::Instant;
@@ -246,7 +246,7 @@ fn brazilian_strength_is_near_the_tensile_strength() {
     let r = &runs().brazilian;
     let s = &r.result.summary;
     let (sigma_t0, _, _) = material(&r.case);
-    let (d, _) = specimen_size(&r.case, &r.result.model);
+    let (d, _) = r.result.model.specimen_size(&r.case.report);
     let t = r.result.model.thickness;
     let expected = 2.0 * s.peak_load_N / (std::f64::consts::PI * d * t);
     let strength = s.brazilian_strength_Pa.expect("brazilian_strength_Pa");
@@ -273,7 +273,7 @@ fn brazilian_strength_is_near_the_tensile_strength() {
 #[test]
 fn brazilian_first_full_cracks_lie_in_the_central_third() {
     let r = &runs().brazilian;
-    let (d, _) = specimen_size(&r.case, &r.result.model);
+    let (d, _) = r.result.model.specimen_size(&r.case.report);
     let first = r
         .result
         .summary
@@ -315,7 +315,7 @@ fn brazilian_first_full_cracks_lie_in_the_central_third() {
 fn brazilian_main_crack_joins_the_jaws() {
     let r = &runs().brazilian;
     let mesh = &r.result.model.mesh;
-    let (d, _) = specimen_size(&r.case, &r.result.model);
+    let (d, _) = r.result.model.specimen_size(&r.case.report);
     let radius = d / 2.0;
     let last = r.result.outcome.records.last().expect("records");
     let modes = interface_modes(r, last.step);
@@ -417,7 +417,7 @@ fn brazilian_summary_reports_the_main_crack_of_the_last_vtu() {
     assert_eq!(reported.axis, "y");
     assert_eq!(reported.interfaces, longest.1);
     assert_eq!((reported.from_m, reported.to_m), longest.0);
-    let (d, _) = specimen_size(&r.case, &r.result.model);
+    let (d, _) = r.result.model.specimen_size(&r.case.report);
     assert!((reported.specimen_to_m - reported.specimen_from_m - d).abs() < 1e-3 * d);
     let json: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(r.dir().join("summary.json")).expect("summary.json"),
@@ -498,7 +498,7 @@ fn ucs_strength_is_at_least_three_brazilian_strengths() {
     let runs = runs();
     let s = &runs.ucs.result.summary;
     let ucs = s.ucs_Pa.expect("ucs_Pa");
-    let (w, _) = specimen_size(&runs.ucs.case, &runs.ucs.result.model);
+    let (w, _) = runs.ucs.result.model.specimen_size(&runs.ucs.case.report);
     let expected = s.peak_load_N / (w * runs.ucs.result.model.thickness);
     let bz = runs
         .brazilian

@@ -4,11 +4,12 @@
 mod law_common;
 
 use czfem::law::gbk::{
-    gbk_elastic, gbk_update, gbk_yield, gbk_yield_tolerance, GbkParams, GbkState, LawError, Regime,
+    gbk_elastic, gbk_update, gbk_yield, gbk_yield_tolerance, GbkParams, GbkState, Regime,
     MAX_JUMP_SCALE,
 };
 use czfem::law::softening::Softening;
 use czfem::law::spec::{CohesiveSpec, OpenShear};
+use czfem::law::LawError;
 use law_common::*;
 use nalgebra::Vector2;
 use proptest::prelude::*;
@@ -306,7 +307,7 @@ fn validation_from_the_case_file_names_the_parameter() {
             softening: shape,
             ..spec.clone()
         };
-        let (kn_min, ks_min) = czfem::law::gbk::minimum_stiffness(&s);
+        let (kn_min, ks_min) = czfem::law::spec::minimum_stiffness(&s);
         let e = GbkParams::new(&s, 0.9 * kn_min, 1e14)
             .unwrap_err()
             .to_string();

@@ -24,9 +24,9 @@ mod law_common;
 
 use std::collections::BTreeMap;
 
-use czfem::law::gbk::minimum_stiffness;
 use czfem::law::gbk::{gbk_elastic, gbk_update, GbkParams, GbkResponse, GbkState, Regime};
 use czfem::law::softening::Softening;
+use czfem::law::spec::minimum_stiffness;
 use czfem::law::spec::{CohesiveSpec, OpenShear};
 use law_common::*;
 use nalgebra::{Matrix2, Vector2};

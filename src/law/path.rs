@@ -23,8 +23,9 @@ use nalgebra::{Matrix2, Vector2};
 
 use super::gbk::{
     gbk_damage, gbk_elastic, gbk_stored_energy, gbk_update, GbkParams, GbkResponse, GbkState,
-    LawError, Regime,
+    Regime,
 };
+use super::LawError;
 
 /// Substeps per row when the `substeps` column is absent.
 pub const DEFAULT_SUBSTEPS: usize = 20;

@@ -17,9 +17,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::gbk::params::minimum_stiffness;
-use super::gbk::LawError;
+use super::guard;
 use super::softening::Softening;
+use super::LawError;
 
 /// Which cohesive law an interface uses.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Deserialize, Serialize)]
@@ -392,6 +392,22 @@ impl CohesiveSpec {
         }
         Ok(warnings)
     }
+}
+
+/// Smallest stiffnesses `(kn_min, ks_min)` (Pa/m) allowed by the local snap-back guard of model.md:
+/// `kn ≥ 1.15 s σt0²/(2GfI)`, `ks ≥ 1.15 s c0²/(2GfII)`; when the tension cap can act (`c0 < μσt0` or
+/// `GfII/c0 < GfI/σt0`) the effective tensile strength `c/μ` softens with slope up to `s c0²/(2μGfII)`, so
+/// `kn` must also exceed 1.15 times that (ours).
+pub fn minimum_stiffness(spec: &CohesiveSpec) -> (f64, f64) {
+    let g = guard::guard(
+        spec.sigma_t0,
+        spec.c0,
+        spec.mu(),
+        spec.gf_i,
+        spec.gf_ii,
+        spec.softening,
+    );
+    (g.kn_min, g.ks_min)
 }
 
 #[cfg(test)]

@@ -1,12 +1,12 @@
 //! The short report `czfem run` prints at the end: peak, strength, where cracking started, crack counts,
 //! energy balance and time.
 
-use crate::run::RunResult;
+use crate::output::summary::Summary;
 use std::fmt::Write;
+use std::path::Path;
 
 /// Human-readable end-of-run report.
-pub fn final_report(r: &RunResult) -> String {
-    let s = &r.summary;
+pub fn final_report(s: &Summary, out_dir: &Path) -> String {
     let mut t = String::new();
     let _ = writeln!(t, "{}: {}", s.case, s.status);
     let _ = writeln!(
@@ -119,7 +119,7 @@ pub fn final_report(r: &RunResult) -> String {
         s.wall_s,
         s.assembly_s,
         s.factorisation_s,
-        r.out_dir.display()
+        out_dir.display()
     );
     for w in &s.warnings {
         let _ = write!(t, "\n  warning     {w}");

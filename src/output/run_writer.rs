@@ -116,7 +116,7 @@ impl<'m> RunWriter<'m> {
             last: None,
             peak_load: f64::NEG_INFINITY,
             outline: boundary_outline(model),
-            specimen: crate::run::specimen_size(case, model),
+            specimen: model.specimen_size(&case.report),
             nonzeros: 0,
             factorisations: 0,
             lu_fallbacks: 0,

@@ -8,7 +8,6 @@
 //! surface if needed and gives the traction, the consistent tangent, the trial state to commit once the global
 //! step converges, and the dissipation increment. The committed state is never changed.
 
-mod error;
 pub mod params;
 mod return_map;
 mod surface;
@@ -17,10 +16,10 @@ mod trial;
 use nalgebra::{Matrix2, Vector2};
 use serde::Serialize;
 
-pub use error::LawError;
-pub use params::{minimum_stiffness, GbkParams, SNAP_BACK_MARGIN};
+pub use params::GbkParams;
 
 use crate::law::spec::OpenShear;
+use crate::law::LawError;
 pub(crate) use return_map::find_root as find_root_bracketed;
 use return_map::{return_map, ReturnInput, ReturnKind};
 use surface::yield_value;

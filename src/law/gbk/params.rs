@@ -1,11 +1,9 @@
 //! Validated parameters of the GBK law, with the constants the update needs.
 
-use super::LawError;
+use crate::law::guard::guard;
 use crate::law::softening::Softening;
 use crate::law::spec::{CohesiveSpec, LawKind, OpenShear, DEFAULT_YIELD_TOLERANCE};
-
-/// Margin of the local snap-back guard (model.md): covers mixed mode near σ_dil.
-pub const SNAP_BACK_MARGIN: f64 = 1.15;
+use crate::law::LawError;
 
 /// The raw inputs, kept so that [`GbkParams::scaled`] can rebuild and re-validate.
 #[derive(Clone, Debug, PartialEq)]
@@ -50,47 +48,6 @@ pub struct GbkParams {
     pub(crate) cap_possible: bool,
     /// κ where the cohesion law ends (m; ∞ for exponential).
     pub(crate) end_c: f64,
-}
-
-/// Smallest stiffnesses `(kn_min, ks_min)` (Pa/m) allowed by the local snap-back guard of model.md:
-/// `kn ≥ 1.15 s σt0²/(2GfI)`, `ks ≥ 1.15 s c0²/(2GfII)`; when the tension cap can act (`c0 < μσt0` or
-/// `GfII/c0 < GfI/σt0`) the effective tensile strength `c/μ` softens with slope up to `s c0²/(2μGfII)`, so
-/// `kn` must also exceed 1.15 times that (ours).
-pub fn minimum_stiffness(spec: &CohesiveSpec) -> (f64, f64) {
-    let g = guard(
-        spec.sigma_t0,
-        spec.c0,
-        spec.mu(),
-        spec.gf_i,
-        spec.gf_ii,
-        spec.softening,
-    );
-    (g.kn_min, g.ks_min)
-}
-
-struct Guard {
-    kn_min: f64,
-    ks_min: f64,
-    kn_from_cap: bool,
-    cap_possible: bool,
-}
-
-fn guard(sigma_t0: f64, c0: f64, mu: f64, gf_i: f64, gf_ii: f64, softening: Softening) -> Guard {
-    let s = softening.steepest_slope_factor();
-    let kn_tension = SNAP_BACK_MARGIN * s * sigma_t0 * sigma_t0 / (2.0 * gf_i);
-    let ks_min = SNAP_BACK_MARGIN * s * c0 * c0 / (2.0 * gf_ii);
-    let cap_possible = c0 <= mu * sigma_t0 || gf_ii / c0 < gf_i / sigma_t0;
-    let kn_cap = if cap_possible {
-        SNAP_BACK_MARGIN * s * c0 * c0 / (2.0 * mu * gf_ii)
-    } else {
-        0.0
-    };
-    Guard {
-        kn_min: kn_tension.max(kn_cap),
-        ks_min,
-        kn_from_cap: kn_cap > kn_tension,
-        cap_possible,
-    }
 }
 
 fn require(name: &'static str, value: f64, ok: bool, requirement: &str) -> Result<(), LawError> {
@@ -359,6 +316,7 @@ impl GbkParams {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::law::spec::minimum_stiffness;
 
     #[test]
     fn sr1_builds_and_guard_refuses_soft_interfaces() {
