@@ -96,6 +96,9 @@ enum Command {
         #[arg(long, default_value = "out/convergence")]
         out: PathBuf,
     },
+    /// Run a study file (a base case over axes of parameters) locally or as a Slurm job array; status,
+    /// collect and run-one act on its folder (docs/studies.md).
+    Study(czfem::study::cli::StudyArgs),
     /// Benchmark the elastic disc (mesh, pattern, assembly, factorisations, solve, memory) at several sizes.
     Bench {
         /// Element sizes (m), comma separated; the default reaches ≈ 300k DOFs.
@@ -205,9 +208,10 @@ fn dispatch(command: Command) -> Result<()> {
             let c = Case::load(&case)?;
             let sizes = czfem::study::parse_sizes(&sizes)?;
             let rows = czfem::study::converge_with_progress(&c, &sizes, seeds, jobs, &out, &|r| {
+                let (size, seed) = (r.size.unwrap_or(f64::NAN), r.seed.unwrap_or(0));
                 eprintln!(
-                    "h = {:.3e} m, seed {}: {} ({:.1} s)",
-                    r.size, r.seed, r.status, r.wall_s
+                    "h = {size:.3e} m, seed {seed}: {} ({:.1} s)",
+                    r.status, r.wall_s
                 );
             })?;
             println!("{}", czfem::study::summary_table(&rows));
@@ -225,6 +229,7 @@ fn dispatch(command: Command) -> Result<()> {
             }
             Ok(())
         }
+        Command::Study(args) => czfem::study::cli::run(args),
         Command::Bench { sizes, repeats } => {
             let sizes = czfem::study::parse_sizes(&sizes)?;
             let rows = czfem::bench::run_benchmark(&sizes, repeats)?;

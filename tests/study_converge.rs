@@ -9,6 +9,7 @@
 
 use czfem::case::Case;
 use czfem::study::{converge, StudyError, StudyRow, CSV_HEADER};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 const PEAK_N: f64 = 200.0;
@@ -140,8 +141,8 @@ fn check_csv_row(fields: &[String], row: &StudyRow) {
         (None, None) => true,
         _ => false,
     };
-    assert!(close(num(&fields[0]), Some(row.size)));
-    assert_eq!(fields[1], row.seed.to_string());
+    assert!(close(num(&fields[0]), row.size));
+    assert_eq!(num(&fields[1]), row.seed.map(|v| v as f64));
     assert_eq!(num(&fields[2]), row.triangles.map(|v| v as f64));
     assert_eq!(num(&fields[3]), row.interfaces.map(|v| v as f64));
     assert_eq!(num(&fields[4]), row.dofs.map(|v| v as f64));
@@ -187,20 +188,25 @@ fn every_run_is_a_row_of_the_csv_and_the_figure() {
     let out = dir.path().join("study");
     let rows = converge(&case, &[0.005, 0.01], 2, 1, &out).expect("study");
     // Ordered by decreasing size, then seed.
-    let order: Vec<(f64, u64)> = rows.iter().map(|r| (r.size, r.seed)).collect();
-    assert_eq!(order, vec![(0.01, 1), (0.01, 2), (0.005, 1), (0.005, 2)]);
+    let order: Vec<(Option<f64>, Option<u64>)> = rows.iter().map(|r| (r.size, r.seed)).collect();
+    let expected = [(0.01, 1), (0.01, 2), (0.005, 1), (0.005, 2)];
+    assert_eq!(order, expected.map(|(h, s)| (Some(h), Some(s))));
     for r in &rows {
         assert_eq!(r.status, "completed", "{r:?}");
         let peak = r.peak_load_n.expect("peak");
         assert!(
             (peak / PEAK_N - 1.0).abs() < 1e-6,
-            "peak {peak} N at h = {}",
+            "peak {peak} N at h = {:?}",
             r.size
         );
         assert!(r.past_peak() && r.completed());
         assert_eq!(r.strength_pa, None, "no [report] test: no strength");
         // The crack is H = 0.02 m high: 2 interfaces at h = 10 mm, 4 at 5 mm; 2 × 10 × 2 cells per half.
-        let (tris, ifaces) = if r.size == 0.01 { (80, 2) } else { (320, 4) };
+        let (tris, ifaces) = if r.size == Some(0.01) {
+            (80, 2)
+        } else {
+            (320, 4)
+        };
         assert_eq!((r.triangles, r.interfaces), (Some(tris), Some(ifaces)));
         // Structured mesh: the seed changes nothing.
         let twin = rows
@@ -208,16 +214,20 @@ fn every_run_is_a_row_of_the_csv_and_the_figure() {
             .find(|o| o.size == r.size && o.seed != r.seed)
             .expect("other seed");
         assert_eq!(r.peak_load_n, twin.peak_load_n);
-        // The run's own outputs.
-        assert!(r.run_dir.starts_with(out.join("runs")));
+        // The run's own outputs, in a folder named relative to the study folder.
+        assert!(
+            r.run_dir.is_relative() && r.run_dir.starts_with("runs"),
+            "{r:?}"
+        );
+        let run_dir = out.join(&r.run_dir);
         let summary: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(r.run_dir.join("summary.json")).expect("summary.json"),
+            &std::fs::read_to_string(run_dir.join("summary.json")).expect("summary.json"),
         )
         .expect("json");
         assert_eq!(summary["peak_load_N"].as_f64(), r.peak_load_n);
         assert_eq!(summary["dissipated_J"].as_f64(), r.dissipated_j);
         assert_eq!(summary["triangles"].as_u64(), r.triangles.map(|v| v as u64));
-        assert!(r.run_dir.join("path.csv").is_file());
+        assert!(run_dir.join("path.csv").is_file());
         // Dissipated energy: most of GfI·H·t = 0.08 J once the load is below 5 %, and the energy balance
         // W − stored to the ledger's first-order step error (10 µm of 800 µm per step).
         let d = r.dissipated_j.expect("dissipated");
@@ -248,7 +258,6 @@ fn every_run_is_a_row_of_the_csv_and_the_figure() {
     for (a, b) in rows.iter().zip(&rows2) {
         let strip = |r: &StudyRow| StudyRow {
             wall_s: 0.0,
-            run_dir: PathBuf::new(),
             ..r.clone()
         };
         assert_eq!(strip(a), strip(b));
@@ -271,7 +280,7 @@ fn failed_runs_are_rows_with_their_reason() {
     let rows = converge(&case, &[0.01, 0.005], 1, 1, &out).expect("a failed run is not fatal");
     assert_eq!(rows.len(), 2);
     let (coarse, fine) = (&rows[0], &rows[1]);
-    println!("h = {} m: {}", coarse.size, coarse.status);
+    println!("h = {:?} m: {}", coarse.size, coarse.status);
     assert!(coarse.status.starts_with("failed: "), "{}", coarse.status);
     assert!(
         coarse.status.contains("kn") || coarse.status.contains("snap"),
@@ -329,6 +338,9 @@ fn unusable_study_parameters_are_refused() {
         (vec![f64::NAN], 1, 1, "sizes"),
         (vec![0.01], 0, 1, "seeds"),
         (vec![0.01], 1, 0, "jobs"),
+        // Counts beyond the study limit are refused before anything is allocated (issue 21).
+        (vec![0.01], 4294967296, 1, "limit of 10000 runs"),
+        (vec![0.01, 0.02], usize::MAX, 1, "limit of 10000 runs"),
     ] {
         let e = converge(&case, &sizes, seeds, jobs, &out).expect_err("refused");
         assert!(matches!(e, StudyError::Invalid { .. }), "{e}");
@@ -341,4 +353,61 @@ fn unusable_study_parameters_are_refused() {
     assert!(matches!(e, StudyError::Case { .. }), "{e}");
     assert!(e.to_string().contains("tpb_h2p5.geo"), "{e}");
     assert!(!out.exists(), "nothing written");
+}
+
+/// Every `study_row.json` under `dir/runs`, by folder name.
+fn records(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    std::fs::read_dir(dir.join("runs"))
+        .expect("runs")
+        .filter_map(|e| {
+            let e = e.expect("entry");
+            let bytes = std::fs::read(e.path().join("study_row.json")).ok()?;
+            Some((e.file_name().to_string_lossy().into_owned(), bytes))
+        })
+        .collect()
+}
+
+#[test]
+fn folders_never_collide_and_reruns_do_only_what_is_not_done() {
+    require_gmsh();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let case = bar_case(
+        dir.path(),
+        "{ kn = 1e13, ks = 1e13 }",
+        1e6 * (0.2 / 1e9 + 1e-13),
+        "",
+    );
+    let out = dir.path().join("close");
+    // Sizes equal to the folder label's precision (issue 21): one folder each, both kept.
+    let sizes = [0.01, 0.0100000001];
+    let rows = converge(&case, &sizes, 1, 2, &out).expect("study");
+    assert_eq!(rows.len(), 2);
+    assert_ne!(rows[0].run_dir, rows[1].run_dir);
+    assert_eq!(rows[0].size, Some(0.0100000001), "decreasing size");
+    for r in &rows {
+        assert_eq!(r.status, "completed", "{r:?}");
+        assert!(out.join(&r.run_dir).join("summary.json").is_file());
+    }
+    let first = records(&out);
+    assert_eq!(first.len(), 2);
+
+    // A finished study rerun does nothing: the same rows (wall times included, read from the records).
+    let again = converge(&case, &sizes, 1, 2, &out).expect("rerun");
+    assert_eq!(again, rows);
+    assert_eq!(records(&out), first);
+
+    // A run that lost its record (killed before it finished) is the only one run again.
+    let lost = out.join(&rows[1].run_dir).join("study_row.json");
+    std::fs::remove_file(&lost).expect("remove");
+    let resumed = converge(&case, &sizes, 1, 1, &out).expect("resume");
+    assert_eq!(resumed[0], rows[0], "the done run is not rerun");
+    assert_eq!(resumed[1].peak_load_n, rows[1].peak_load_n);
+    assert!(lost.is_file());
+
+    // Another study into the same folder is refused, and nothing of the old one changes.
+    let e = converge(&case, &[0.01], 1, 1, &out).expect_err("another study");
+    assert!(matches!(e, StudyError::Folder { .. }), "{e}");
+    assert!(e.to_string().contains("another study"), "{e}");
+    let (_, fields) = read_csv(&out.join("convergence.csv"));
+    assert_eq!(fields.len(), 2);
 }
