@@ -6,8 +6,8 @@
 //! for the case's thickness), stiffnesses in Pa/m (interfaces) and Pa (bulk).
 
 use crate::case::{
-    Case, CaseError, Component, InsertKeyword, InsertSpec, LoadKind, LoadScale, MonitorSpec,
-    PlatenFriction, ReportSpec,
+    Case, CaseError, Component, InsertKeyword, InsertSpec, LoadKind, LoadScale, LoadSpec,
+    MonitorSpec, PlatenFriction, PlatenSpec, ReportSpec,
 };
 use crate::element::interface::InterfaceFrame;
 use crate::law::elastic::{Analysis, Elastic};
@@ -17,7 +17,7 @@ use crate::law::gbk::{
 };
 use crate::law::spec::{CohesiveSpec, LawKind};
 use crate::law::LawError;
-use crate::mesh::{InsertRule, LacedMesh};
+use crate::mesh::{BoundaryGroup, InsertRule, LacedMesh};
 use nalgebra::{Matrix2, Vector2};
 use rand::SeedableRng;
 use rand_distr::{Distribution, LogNormal};
@@ -316,12 +316,70 @@ pub fn insert_rule(spec: &InsertSpec) -> InsertRule {
 
 /// Builds the model of `case` on the laced mesh `mesh`.
 pub fn build_model(case: &Case, mesh: LacedMesh) -> Result<Model, CaseError> {
-    let analysis = case.analysis.kind;
-    let thickness = case.analysis.thickness;
+    let materials = bulk_materials(case);
+    let triangle_material = triangle_materials(case, &mesh, &materials)?;
+    let triangle_young_factor = young_factors(case, &materials, &triangle_material)?;
 
-    // Bulk materials per region.
-    let materials: Vec<(String, Elastic)> = case
-        .materials
+    // Interface laws.
+    let mut warnings = Vec::new();
+    let frames: Vec<InterfaceFrame> = mesh
+        .interfaces
+        .iter()
+        .map(|i| InterfaceFrame::new(mesh.coords[i.nodes[0]], mesh.coords[i.nodes[1]]))
+        .collect();
+    let laws = interface_laws(
+        case,
+        &mesh,
+        &triangle_material,
+        &materials,
+        &frames,
+        &mut warnings,
+    )?;
+    let stiffness_report = stiffness_report(&laws, &frames, &mesh, &triangle_material, &materials);
+
+    // DOFs: supports, then platens, then free numbering.
+    let mut slots = Slots::new(mesh.coords.len());
+    fix_supports(case, &mesh, &mut slots)?;
+    let platens = case
+        .platens
+        .iter()
+        .enumerate()
+        .map(|(i, p)| tie_platen(case, &mesh, i, p, &mut slots))
+        .collect::<Result<Vec<_>, _>>()?;
+    let dofs = slots.number_free(&mesh, &platens);
+
+    let (reference_load, constant_load) = loads(case, &mesh, &dofs, &platens)?;
+    let monitors = monitors(case, &mesh, &frames)?;
+    let load_platen = match &case.control.platen {
+        Some(n) => platens.iter().position(|p| &p.name == n),
+        None => platens.iter().position(|p| p.force != 0.0),
+    };
+    let model = Model {
+        name: case.name(),
+        mesh,
+        analysis: case.analysis.kind,
+        thickness: case.analysis.thickness,
+        materials,
+        triangle_material,
+        triangle_young_factor,
+        frames,
+        laws,
+        dofs,
+        reference_load,
+        constant_load,
+        platens,
+        monitors,
+        load_platen,
+        stiffness_report,
+        warnings,
+    };
+    check_restraints(&model).map_err(|m| case.invalid("supports", m))?;
+    Ok(model)
+}
+
+/// Bulk materials (name, constants) of the case.
+fn bulk_materials(case: &Case) -> Vec<(String, Elastic)> {
+    case.materials
         .iter()
         .map(|(n, m)| {
             (
@@ -332,7 +390,15 @@ pub fn build_model(case: &Case, mesh: LacedMesh) -> Result<Model, CaseError> {
                 },
             )
         })
-        .collect();
+        .collect()
+}
+
+/// The material of every triangle (index into `materials`), from the case's `[regions]`.
+fn triangle_materials(
+    case: &Case,
+    mesh: &LacedMesh,
+    materials: &[(String, Elastic)],
+) -> Result<Vec<usize>, CaseError> {
     let material_index = |name: &str| materials.iter().position(|(n, _)| n == name);
     let mut region_material = Vec::with_capacity(mesh.regions.len());
     for region in &mesh.regions {
@@ -356,204 +422,233 @@ pub fn build_model(case: &Case, mesh: LacedMesh) -> Result<Model, CaseError> {
             ));
         }
     }
-    let triangle_material: Vec<usize> = mesh
+    Ok(mesh
         .triangle_region
         .iter()
         .map(|&r| region_material[r])
-        .collect();
-    let triangle_young_factor = young_factors(case, &materials, &triangle_material)?;
+        .collect())
+}
 
-    // Interface laws.
-    let mut warnings = Vec::new();
-    let frames: Vec<InterfaceFrame> = mesh
-        .interfaces
-        .iter()
-        .map(|i| InterfaceFrame::new(mesh.coords[i.nodes[0]], mesh.coords[i.nodes[1]]))
-        .collect();
-    let laws = interface_laws(
-        case,
-        &mesh,
-        &triangle_material,
-        &materials,
-        &frames,
-        &mut warnings,
-    )?;
-    let stiffness_report = stiffness_report(&laws, &frames, &mesh, &triangle_material, &materials);
+/// The boundary group called `name` (a physical curve or point), or an error naming the case key.
+fn group<'m>(
+    case: &Case,
+    mesh: &'m LacedMesh,
+    key: &str,
+    name: &str,
+) -> Result<&'m BoundaryGroup, CaseError> {
+    mesh.group(name).ok_or_else(|| {
+        let known: Vec<&str> = mesh.boundary.iter().map(|g| g.name.as_str()).collect();
+        case.invalid(
+            key,
+            format!("the mesh has no physical group `{name}`; groups: {known:?}"),
+        )
+    })
+}
 
-    // DOFs: supports, then platens, then free numbering.
-    let n_nodes = mesh.coords.len();
-    let mut slots: Vec<Option<DofSlot>> = vec![None; 2 * n_nodes];
-    let mut origin: Vec<Option<String>> = vec![None; 2 * n_nodes];
-    let group = |key: &str, name: &str| {
-        mesh.group(name).ok_or_else(|| {
-            let known: Vec<&str> = mesh.boundary.iter().map(|g| g.name.as_str()).collect();
-            case.invalid(
-                key,
-                format!("the mesh has no physical group `{name}`; groups: {known:?}"),
-            )
-        })
-    };
-    // A node group: a physical curve or point (every copy), or a region (every copy in its triangles).
-    let nodes_of = |key: &str, name: &str| -> Result<Vec<usize>, CaseError> {
-        if let Some(g) = mesh.group(name) {
-            return Ok(g.nodes.clone());
+/// A node group: a physical curve or point (every copy), or a region (every copy in its triangles).
+fn nodes_of(case: &Case, mesh: &LacedMesh, key: &str, name: &str) -> Result<Vec<usize>, CaseError> {
+    if let Some(g) = mesh.group(name) {
+        return Ok(g.nodes.clone());
+    }
+    if let Some(r) = mesh.region(name) {
+        let mut nodes: Vec<usize> = mesh
+            .triangles
+            .iter()
+            .zip(&mesh.triangle_region)
+            .filter(|(_, &tr)| tr == r)
+            .flat_map(|(t, _)| t.iter().copied())
+            .collect();
+        nodes.sort_unstable();
+        nodes.dedup();
+        return Ok(nodes);
+    }
+    group(case, mesh, key, name).map(|g| g.nodes.clone())
+}
+
+/// Node DOFs while they are being assigned: the slot of each (if any yet), the case key that set it, and the
+/// number of equations handed out.
+struct Slots {
+    slot: Vec<Option<DofSlot>>,
+    origin: Vec<Option<String>>,
+    n_eq: u32,
+}
+
+impl Slots {
+    fn new(n_nodes: usize) -> Self {
+        Slots {
+            slot: vec![None; 2 * n_nodes],
+            origin: vec![None; 2 * n_nodes],
+            n_eq: 0,
         }
-        if let Some(r) = mesh.region(name) {
-            let mut nodes: Vec<usize> = mesh
-                .triangles
-                .iter()
-                .zip(&mesh.triangle_region)
-                .filter(|(_, &tr)| tr == r)
-                .flat_map(|(t, _)| t.iter().copied())
-                .collect();
-            nodes.sort_unstable();
-            nodes.dedup();
-            return Ok(nodes);
+    }
+
+    /// Numbers the DOFs no support or platen took (after the platens' master equations); nodes no element
+    /// uses carry no stiffness and are held.
+    fn number_free(self, mesh: &LacedMesh, platens: &[Platen]) -> DofMap {
+        let Slots { slot, mut n_eq, .. } = self;
+        let mut used = vec![false; mesh.coords.len()];
+        for t in &mesh.triangles {
+            for &n in t {
+                used[n] = true;
+            }
         }
-        group(key, name).map(|g| g.nodes.clone())
-    };
+        let mut eq_owner = vec![usize::MAX; n_eq as usize];
+        for p in platens {
+            if let Some(m) = p.master {
+                eq_owner[m as usize] = p.node_dofs.first().map_or(0, |d| d.0);
+            }
+        }
+        let slots: Vec<DofSlot> = slot
+            .into_iter()
+            .enumerate()
+            .map(|(d, s)| match s {
+                Some(s) => s,
+                None if !used[d / 2] => DofSlot::Fixed(0.0),
+                None => {
+                    n_eq += 1;
+                    eq_owner.push(d);
+                    DofSlot::free(n_eq - 1)
+                }
+            })
+            .collect();
+        DofMap {
+            slots,
+            n_eq: n_eq as usize,
+            eq_owner,
+        }
+    }
+}
+
+/// Fixes the components the `[[supports]]` prescribe; two supports may fix a DOF only to the same value.
+fn fix_supports(case: &Case, mesh: &LacedMesh, slots: &mut Slots) -> Result<(), CaseError> {
     for (i, s) in case.supports.iter().enumerate() {
         let key = format!("supports[{i}]");
-        let nodes = nodes_of(&format!("{key}.group"), &s.group)?;
+        let nodes = nodes_of(case, mesh, &format!("{key}.group"), &s.group)?;
         for (c, v) in [(0, s.x), (1, s.y)] {
             let Some(v) = v else { continue };
             for &n in &nodes {
                 let d = 2 * n + c;
-                match slots[d] {
+                match slots.slot[d] {
                     Some(DofSlot::Fixed(old)) if old != v => {
                         return Err(case.invalid(
                             &key,
                             format!(
                                 "node at {:?} is fixed to {old} m by {} and to {v} m here",
                                 mesh.coords[n],
-                                origin[d].as_deref().unwrap_or("another support")
+                                slots.origin[d].as_deref().unwrap_or("another support")
                             ),
                         ))
                     }
                     _ => {
-                        slots[d] = Some(DofSlot::Fixed(v));
-                        origin[d] = Some(key.clone());
+                        slots.slot[d] = Some(DofSlot::Fixed(v));
+                        slots.origin[d] = Some(key.clone());
                     }
                 }
             }
         }
     }
-    let mut n_eq = 0u32;
-    let mut platens = Vec::new();
-    for (i, p) in case.platens.iter().enumerate() {
-        let key = format!("platens[{i}]");
-        let nodes = nodes_of(&format!("{key}.group"), &p.group)?;
-        if nodes.is_empty() {
-            return Err(case.invalid(&key, format!("group `{}` has no nodes", p.group)));
-        }
-        let direction = p
-            .direction
-            .unit()
-            .map_err(|m| case.invalid(format!("{key}.direction"), m))?;
-        let axis = p.direction.axis();
-        if axis.is_none() && (p.fixed || p.friction == PlatenFriction::Bonded) {
-            return Err(case.invalid(
-                &key,
-                "an inclined platen (direction = [dx, dy]) moves its nodes along the direction only; \
-                 `fixed` and `friction` apply to x/y platens",
-            ));
-        }
-        let master = if p.fixed {
-            None
-        } else {
-            n_eq += 1;
-            Some(n_eq - 1)
-        };
-        let mut node_dofs = Vec::with_capacity(2 * nodes.len());
-        for &n in &nodes {
-            for c in 0..2 {
-                let scale = direction[c];
-                let tied = match axis {
-                    Some(a) => a.index() == c,
-                    None => true,
-                };
-                let d = 2 * n + c;
-                if !tied {
-                    if p.friction == PlatenFriction::Bonded {
-                        match slots[d] {
-                            None | Some(DofSlot::Fixed(0.0)) => {
-                                slots[d] = Some(DofSlot::Fixed(0.0))
-                            }
-                            _ => {
-                                return Err(case.invalid(
-                                    &key,
-                                    format!(
+    Ok(())
+}
+
+/// Ties the nodes of platen `i` to its master equation (none when the platen is fixed), holding the lateral
+/// DOFs of a bonded platen.
+fn tie_platen(
+    case: &Case,
+    mesh: &LacedMesh,
+    i: usize,
+    p: &PlatenSpec,
+    slots: &mut Slots,
+) -> Result<Platen, CaseError> {
+    let key = format!("platens[{i}]");
+    let nodes = nodes_of(case, mesh, &format!("{key}.group"), &p.group)?;
+    if nodes.is_empty() {
+        return Err(case.invalid(&key, format!("group `{}` has no nodes", p.group)));
+    }
+    let direction = p
+        .direction
+        .unit()
+        .map_err(|m| case.invalid(format!("{key}.direction"), m))?;
+    let axis = p.direction.axis();
+    if axis.is_none() && (p.fixed || p.friction == PlatenFriction::Bonded) {
+        return Err(case.invalid(
+            &key,
+            "an inclined platen (direction = [dx, dy]) moves its nodes along the direction only; \
+             `fixed` and `friction` apply to x/y platens",
+        ));
+    }
+    let master = if p.fixed {
+        None
+    } else {
+        slots.n_eq += 1;
+        Some(slots.n_eq - 1)
+    };
+    let mut node_dofs = Vec::with_capacity(2 * nodes.len());
+    for &n in &nodes {
+        for c in 0..2 {
+            let scale = direction[c];
+            let tied = match axis {
+                Some(a) => a.index() == c,
+                None => true,
+            };
+            let d = 2 * n + c;
+            if !tied {
+                if p.friction == PlatenFriction::Bonded {
+                    match slots.slot[d] {
+                        None | Some(DofSlot::Fixed(0.0)) => {
+                            slots.slot[d] = Some(DofSlot::Fixed(0.0))
+                        }
+                        _ => {
+                            return Err(case.invalid(
+                                &key,
+                                format!(
                                     "bonded platen: lateral DOF of node at {:?} is already tied",
                                     mesh.coords[n]
                                 ),
-                                ))
-                            }
+                            ))
                         }
-                        origin[d] = Some(key.clone());
                     }
-                    continue;
+                    slots.origin[d] = Some(key.clone());
                 }
-                if slots[d].is_some() {
-                    return Err(case.invalid(
-                        &key,
-                        format!(
-                            "u_{} of the node at {:?} is already constrained by {}; a node cannot be both",
-                            ["x", "y"][c],
-                            mesh.coords[n],
-                            origin[d].as_deref().unwrap_or("another constraint")
-                        ),
-                    ));
-                }
-                slots[d] =
-                    Some(master.map_or(DofSlot::Fixed(0.0), |eq| DofSlot::Free { eq, scale }));
-                origin[d] = Some(key.clone());
-                if scale != 0.0 {
-                    node_dofs.push((d, scale));
-                }
+                continue;
+            }
+            if slots.slot[d].is_some() {
+                return Err(case.invalid(
+                    &key,
+                    format!(
+                        "u_{} of the node at {:?} is already constrained by {}; a node cannot be both",
+                        ["x", "y"][c],
+                        mesh.coords[n],
+                        slots.origin[d].as_deref().unwrap_or("another constraint")
+                    ),
+                ));
+            }
+            slots.slot[d] =
+                Some(master.map_or(DofSlot::Fixed(0.0), |eq| DofSlot::Free { eq, scale }));
+            slots.origin[d] = Some(key.clone());
+            if scale != 0.0 {
+                node_dofs.push((d, scale));
             }
         }
-        platens.push(Platen {
-            name: p.name.clone().unwrap_or_else(|| p.group.clone()),
-            group: p.group.clone(),
-            direction,
-            master,
-            node_dofs,
-            force: p.force,
-        });
     }
-    // Nodes no element uses carry no stiffness: hold them.
-    let mut used = vec![false; n_nodes];
-    for t in &mesh.triangles {
-        for &n in t {
-            used[n] = true;
-        }
-    }
-    let mut eq_owner = vec![usize::MAX; n_eq as usize];
-    for p in &platens {
-        if let Some(m) = p.master {
-            eq_owner[m as usize] = p.node_dofs.first().map_or(0, |d| d.0);
-        }
-    }
-    let slots: Vec<DofSlot> = slots
-        .into_iter()
-        .enumerate()
-        .map(|(d, s)| match s {
-            Some(s) => s,
-            None if !used[d / 2] => DofSlot::Fixed(0.0),
-            None => {
-                n_eq += 1;
-                eq_owner.push(d);
-                DofSlot::free(n_eq - 1)
-            }
-        })
-        .collect();
-    let dofs = DofMap {
-        slots,
-        n_eq: n_eq as usize,
-        eq_owner,
-    };
+    Ok(Platen {
+        name: p.name.clone().unwrap_or_else(|| p.group.clone()),
+        group: p.group.clone(),
+        direction,
+        master,
+        node_dofs,
+        force: p.force,
+    })
+}
 
-    // Loads.
+/// The reference load f̂ (scaled by λ) and the constant load on the equations (N), from the `[[loads]]` and
+/// the platens' forces.
+fn loads(
+    case: &Case,
+    mesh: &LacedMesh,
+    dofs: &DofMap,
+    platens: &[Platen],
+) -> Result<(Vec<f64>, Vec<f64>), CaseError> {
+    let n_nodes = mesh.coords.len();
     let mut reference_full = vec![0.0; 2 * n_nodes];
     let mut constant_full = vec![0.0; 2 * n_nodes];
     // Third corner of the triangle owning each boundary edge (keyed by the sorted copy pair), built on the
@@ -561,7 +656,7 @@ pub fn build_model(case: &Case, mesh: LacedMesh) -> Result<Model, CaseError> {
     let mut edge_third: Option<HashMap<(usize, usize), usize>> = None;
     for (i, l) in case.loads.iter().enumerate() {
         let key = format!("loads[{i}]");
-        let g = group(&format!("{key}.group"), &l.group)?;
+        let g = group(case, mesh, &format!("{key}.group"), &l.group)?;
         let target = match l.scale {
             LoadScale::Lambda => &mut reference_full,
             LoadScale::Constant => &mut constant_full,
@@ -601,36 +696,7 @@ pub fn build_model(case: &Case, mesh: LacedMesh) -> Result<Model, CaseError> {
                     }
                     m
                 });
-                for e in &g.edges {
-                    let (p, q) = (mesh.coords[e[0]], mesh.coords[e[1]]);
-                    let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
-                    let len = dx.hypot(dy);
-                    let f = match l.kind {
-                        LoadKind::Pressure => {
-                            // Outward normal: away from the third corner of the triangle owning the edge
-                            // (any other triangle at the edge's first node may have its other corners on
-                            // the same straight boundary, which decides nothing).
-                            let Some(&third) = third_of.get(&edge_key(*e)) else {
-                                return Err(case.invalid(
-                                    &key,
-                                    "edge of the group is not an edge of a triangle",
-                                ));
-                            };
-                            let c = mesh.coords[third];
-                            let mut nrm = [dy / len, -dx / len];
-                            if (c[0] - p[0]) * nrm[0] + (c[1] - p[1]) * nrm[1] > 0.0 {
-                                nrm = [-nrm[0], -nrm[1]];
-                            }
-                            let p_ = l.pressure.unwrap_or_default();
-                            [-p_ * nrm[0], -p_ * nrm[1]]
-                        }
-                        _ => l.value.unwrap_or_default(),
-                    };
-                    for &n in e {
-                        target[2 * n] += 0.5 * f[0] * len * thickness;
-                        target[2 * n + 1] += 0.5 * f[1] * len * thickness;
-                    }
-                }
+                distribute(case, mesh, &key, l, g, third_of, target)?;
             }
         }
     }
@@ -638,18 +704,67 @@ pub fn build_model(case: &Case, mesh: LacedMesh) -> Result<Model, CaseError> {
     let mut constant_load = vec![0.0; dofs.n_eq];
     dofs.gather(&reference_full, &mut reference_load);
     dofs.gather(&constant_full, &mut constant_load);
-    for p in &platens {
+    for p in platens {
         if let Some(m) = p.master {
             reference_load[m as usize] += p.force;
         }
     }
+    Ok((reference_load, constant_load))
+}
 
-    // Monitors.
+/// Adds a traction or pressure on the edges of curve group `g` to the node forces `target` (lumped, half of
+/// each edge's force to each end).
+fn distribute(
+    case: &Case,
+    mesh: &LacedMesh,
+    key: &str,
+    l: &LoadSpec,
+    g: &BoundaryGroup,
+    third_of: &HashMap<(usize, usize), usize>,
+    target: &mut [f64],
+) -> Result<(), CaseError> {
+    let thickness = case.analysis.thickness;
+    for e in &g.edges {
+        let (p, q) = (mesh.coords[e[0]], mesh.coords[e[1]]);
+        let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
+        let len = dx.hypot(dy);
+        let f = match l.kind {
+            LoadKind::Pressure => {
+                // Outward normal: away from the third corner of the triangle owning the edge
+                // (any other triangle at the edge's first node may have its other corners on
+                // the same straight boundary, which decides nothing).
+                let Some(&third) = third_of.get(&edge_key(*e)) else {
+                    return Err(case.invalid(key, "edge of the group is not an edge of a triangle"));
+                };
+                let c = mesh.coords[third];
+                let mut nrm = [dy / len, -dx / len];
+                if (c[0] - p[0]) * nrm[0] + (c[1] - p[1]) * nrm[1] > 0.0 {
+                    nrm = [-nrm[0], -nrm[1]];
+                }
+                let p_ = l.pressure.unwrap_or_default();
+                [-p_ * nrm[0], -p_ * nrm[1]]
+            }
+            _ => l.value.unwrap_or_default(),
+        };
+        for &n in e {
+            target[2 * n] += 0.5 * f[0] * len * thickness;
+            target[2 * n + 1] += 0.5 * f[1] * len * thickness;
+        }
+    }
+    Ok(())
+}
+
+/// The `[monitors]` as node-DOF terms.
+fn monitors(
+    case: &Case,
+    mesh: &LacedMesh,
+    frames: &[InterfaceFrame],
+) -> Result<Vec<Monitor>, CaseError> {
     let mut monitors = Vec::new();
     for (name, m) in &case.monitors {
         let key = format!("monitors.{name}");
         let mean = |g: &str, c: Component, sign: f64| -> Result<Vec<(usize, f64)>, CaseError> {
-            let nodes = nodes_of(&key, g)?;
+            let nodes = nodes_of(case, mesh, &key, g)?;
             let w = sign / nodes.len().max(1) as f64;
             Ok(nodes.iter().map(|&n| (2 * n + c.index(), w)).collect())
         };
@@ -664,39 +779,14 @@ pub fn build_model(case: &Case, mesh: LacedMesh) -> Result<Model, CaseError> {
                 t
             }
             MonitorSpec::Displacement { group, component } => mean(group, *component, 1.0)?,
-            MonitorSpec::Opening { curve } => opening_terms(case, &key, &mesh, &frames, curve)?,
+            MonitorSpec::Opening { curve } => opening_terms(case, &key, mesh, frames, curve)?,
         };
         monitors.push(Monitor {
             name: name.clone(),
             terms,
         });
     }
-
-    let load_platen = match &case.control.platen {
-        Some(n) => platens.iter().position(|p| &p.name == n),
-        None => platens.iter().position(|p| p.force != 0.0),
-    };
-    let model = Model {
-        name: case.name(),
-        mesh,
-        analysis,
-        thickness,
-        materials,
-        triangle_material,
-        triangle_young_factor,
-        frames,
-        laws,
-        dofs,
-        reference_load,
-        constant_load,
-        platens,
-        monitors,
-        load_platen,
-        stiffness_report,
-        warnings,
-    };
-    check_restraints(&model).map_err(|m| case.invalid("supports", m))?;
-    Ok(model)
+    Ok(monitors)
 }
 
 /// Mean normal opening of the interfaces on a curve, as node-DOF terms.
