@@ -90,11 +90,50 @@ fn key(a: usize, b: usize) -> u64 {
 /// or overlapping triangles, nodes in no triangle, curve segments that are not mesh edges).
 pub fn insert_interfaces(mesh: &Mesh, rule: &InsertRule) -> Result<LacedMesh, MeshError> {
     validate(mesh)?;
+    let nn = mesh.coords.len();
+    let adj = adjacency(mesh)?;
+    let interior_edges = adj.edges.values().filter(|e| e.tri[1] != NONE).count();
+    let cut = cut_edges(mesh, rule, &adj)?;
+    let mut uf = join_corners(mesh, rule, &adj, &cut);
+    let (parent_node, slot_copy) = number_copies(mesh, &mut uf);
+    let coords: Vec<[f64; 2]> = parent_node.iter().map(|&p| mesh.coords[p]).collect();
+    let triangles: Vec<[usize; 3]> = (0..mesh.triangles.len())
+        .map(|t| [slot_copy[3 * t], slot_copy[3 * t + 1], slot_copy[3 * t + 2]])
+        .collect();
+    let capacity = if *rule == InsertRule::All {
+        interior_edges
+    } else {
+        0
+    };
+    let interfaces = interfaces(mesh, &adj, &cut, &slot_copy, capacity);
+    let boundary = boundary_groups(mesh, &adj.edges, &parent_node, &slot_copy)?;
+    Ok(LacedMesh {
+        coords,
+        parent_node,
+        triangles,
+        triangle_region: mesh.triangle_region.clone(),
+        regions: mesh.regions.clone(),
+        interfaces,
+        boundary,
+        original_nodes: nn,
+        interior_edges,
+    })
+}
+
+/// Edge table and triangle neighbours across each local edge.
+struct Adjacency {
+    edges: EdgeMap,
+    /// Neighbour of triangle `t` across its local edge `k` (`NONE` on the boundary).
+    nbr: Vec<[u32; 3]>,
+    /// Local index of that edge in the neighbour.
+    nbr_local: Vec<[u8; 3]>,
+}
+
+/// Builds the edge table; refuses edges of three triangles and neighbours that traverse their shared edge the
+/// same way (overlapping triangles).
+fn adjacency(mesh: &Mesh) -> Result<Adjacency, MeshError> {
     let tris = &mesh.triangles;
     let nt = tris.len();
-    let nn = mesh.coords.len();
-
-    // Edge table and triangle neighbours across each local edge.
     let mut edges = EdgeMap::with_capacity_and_hasher(3 * nt / 2 + 16, Default::default());
     let mut nbr = vec![[NONE; 3]; nt];
     let mut nbr_local = vec![[0u8; 3]; nt];
@@ -133,13 +172,20 @@ pub fn insert_interfaces(mesh: &Mesh, rule: &InsertRule) -> Result<LacedMesh, Me
             nbr_local[t][k as usize] = k0 as u8;
         }
     }
-    let interior_edges = edges.values().filter(|e| e.tri[1] != NONE).count();
+    Ok(Adjacency {
+        edges,
+        nbr,
+        nbr_local,
+    })
+}
 
-    // Which triangle edges carry an interface (symmetric).
-    let mut cut = vec![[false; 3]; nt];
+/// Which triangle edges carry an interface (symmetric).
+fn cut_edges(mesh: &Mesh, rule: &InsertRule, adj: &Adjacency) -> Result<Vec<[bool; 3]>, MeshError> {
+    let nbr = &adj.nbr;
+    let mut cut = vec![[false; 3]; mesh.triangles.len()];
     match rule {
         InsertRule::All => {
-            for (c, n) in cut.iter_mut().zip(&nbr) {
+            for (c, n) in cut.iter_mut().zip(nbr) {
                 for k in 0..3 {
                     c[k] = n[k] != NONE;
                 }
@@ -167,7 +213,7 @@ pub fn insert_interfaces(mesh: &Mesh, rule: &InsertRule) -> Result<LacedMesh, Me
                     .copied()
                     .unwrap_or(false)
             };
-            for (t, (c, n)) in cut.iter_mut().zip(&nbr).enumerate() {
+            for (t, (c, n)) in cut.iter_mut().zip(nbr).enumerate() {
                 for k in 0..3 {
                     c[k] = n[k] != NONE && inside(t) && inside(n[k] as usize);
                 }
@@ -185,7 +231,8 @@ pub fn insert_interfaces(mesh: &Mesh, rule: &InsertRule) -> Result<LacedMesh, Me
                         available: mesh.curves.iter().map(|c| c.name.clone()).collect(),
                     })?;
                 for &[p, q] in &g.edges {
-                    let e = edges
+                    let e = adj
+                        .edges
                         .get(&key(p, q))
                         .ok_or_else(|| not_an_edge(&g.name, p, q))?;
                     if e.tri[1] != NONE {
@@ -199,49 +246,61 @@ pub fn insert_interfaces(mesh: &Mesh, rule: &InsertRule) -> Result<LacedMesh, Me
             }
         }
     }
+    Ok(cut)
+}
 
-    // Union–find over triangle corners ("slots" 3t + k): corners of the same original node are joined
-    // across every shared edge without interface.
+/// Union–find over triangle corners ("slots" 3t + k): corners of the same original node are joined
+/// across every shared edge without interface.
+fn join_corners(mesh: &Mesh, rule: &InsertRule, adj: &Adjacency, cut: &[[bool; 3]]) -> UnionFind {
+    let tris = &mesh.triangles;
+    let (nt, nn) = (tris.len(), mesh.coords.len());
     let mut uf = UnionFind::new(3 * nt);
-    if *rule != InsertRule::All {
-        for t in 0..nt {
-            for k in 0..3 {
-                let t2 = nbr[t][k];
-                if t2 == NONE || (t2 as usize) < t || cut[t][k] {
-                    continue;
-                }
-                let (t2, k2) = (t2 as usize, nbr_local[t][k] as usize);
-                // Edge k of t runs v_k → v_{k+1}; in t2 it runs v_{k+1} → v_k (local k2 → k2+1).
-                uf.union(3 * t + k, 3 * t2 + (k2 + 1) % 3);
-                uf.union(3 * t + (k + 1) % 3, 3 * t2 + k2);
+    if *rule == InsertRule::All {
+        return uf;
+    }
+    for t in 0..nt {
+        for k in 0..3 {
+            let t2 = adj.nbr[t][k];
+            if t2 == NONE || (t2 as usize) < t || cut[t][k] {
+                continue;
             }
+            let (t2, k2) = (t2 as usize, adj.nbr_local[t][k] as usize);
+            // Edge k of t runs v_k → v_{k+1}; in t2 it runs v_{k+1} → v_k (local k2 → k2+1).
+            uf.union(3 * t + k, 3 * t2 + (k2 + 1) % 3);
+            uf.union(3 * t + (k + 1) % 3, 3 * t2 + k2);
         }
-        // Nodes touched by no interface keep one copy.
-        let mut touched = vec![false; nn];
-        for (tri, c) in tris.iter().zip(&cut) {
-            for k in 0..3 {
-                if c[k] {
-                    touched[tri[k]] = true;
-                    touched[tri[(k + 1) % 3]] = true;
-                }
-            }
-        }
-        let mut first_slot = vec![usize::MAX; nn];
-        for (t, tri) in tris.iter().enumerate() {
-            for (k, &v) in tri.iter().enumerate() {
-                if touched[v] {
-                    continue;
-                }
-                if first_slot[v] == usize::MAX {
-                    first_slot[v] = 3 * t + k;
-                } else {
-                    uf.union(first_slot[v], 3 * t + k);
-                }
+    }
+    // Nodes touched by no interface keep one copy.
+    let mut touched = vec![false; nn];
+    for (tri, c) in tris.iter().zip(cut) {
+        for k in 0..3 {
+            if c[k] {
+                touched[tri[k]] = true;
+                touched[tri[(k + 1) % 3]] = true;
             }
         }
     }
+    let mut first_slot = vec![usize::MAX; nn];
+    for (t, tri) in tris.iter().enumerate() {
+        for (k, &v) in tri.iter().enumerate() {
+            if touched[v] {
+                continue;
+            }
+            if first_slot[v] == usize::MAX {
+                first_slot[v] = 3 * t + k;
+            } else {
+                uf.union(first_slot[v], 3 * t + k);
+            }
+        }
+    }
+    uf
+}
 
-    // Number the copies: the first copy of node v is v, further ones follow in slot order.
+/// Numbers the copies: the first copy of node v is v, further ones follow in slot order. Returns the original
+/// node of every copy and the copy at every triangle corner (slot 3t + k).
+fn number_copies(mesh: &Mesh, uf: &mut UnionFind) -> (Vec<usize>, Vec<usize>) {
+    let tris = &mesh.triangles;
+    let (nt, nn) = (tris.len(), mesh.coords.len());
     let mut copy_of_root = vec![NONE; 3 * nt];
     let mut primary_used = vec![false; nn];
     let mut parent_node: Vec<usize> = (0..nn).collect();
@@ -263,23 +322,26 @@ pub fn insert_interfaces(mesh: &Mesh, rule: &InsertRule) -> Result<LacedMesh, Me
             slot_copy[s] = copy_of_root[r] as usize;
         }
     }
-    let coords: Vec<[f64; 2]> = parent_node.iter().map(|&p| mesh.coords[p]).collect();
-    let triangles: Vec<[usize; 3]> = (0..nt)
-        .map(|t| [slot_copy[3 * t], slot_copy[3 * t + 1], slot_copy[3 * t + 2]])
-        .collect();
+    (parent_node, slot_copy)
+}
 
-    let mut interfaces = Vec::with_capacity(if *rule == InsertRule::All {
-        interior_edges
-    } else {
-        0
-    });
-    for t in 0..nt {
+/// One interface on every cut edge, side A in the lower-numbered triangle.
+fn interfaces(
+    mesh: &Mesh,
+    adj: &Adjacency,
+    cut: &[[bool; 3]],
+    slot_copy: &[usize],
+    capacity: usize,
+) -> Vec<Interface> {
+    let tris = &mesh.triangles;
+    let mut interfaces = Vec::with_capacity(capacity);
+    for t in 0..tris.len() {
         for k in 0..3 {
-            let t2 = nbr[t][k];
+            let t2 = adj.nbr[t][k];
             if t2 == NONE || (t2 as usize) < t || !cut[t][k] {
                 continue;
             }
-            let (t2, k2) = (t2 as usize, nbr_local[t][k] as usize);
+            let (t2, k2) = (t2 as usize, adj.nbr_local[t][k] as usize);
             let k1 = (k + 1) % 3;
             interfaces.push(Interface {
                 nodes: [
@@ -294,10 +356,22 @@ pub fn insert_interfaces(mesh: &Mesh, rule: &InsertRule) -> Result<LacedMesh, Me
             });
         }
     }
+    interfaces
+}
 
+/// The physical curves and points of the mesh on the laced mesh: every copy of their nodes, and the curve
+/// segments on side A (the only triangle on the boundary).
+fn boundary_groups(
+    mesh: &Mesh,
+    edges: &EdgeMap,
+    parent_node: &[usize],
+    slot_copy: &[usize],
+) -> Result<Vec<BoundaryGroup>, MeshError> {
+    let tris = &mesh.triangles;
+    let nn = mesh.coords.len();
     // Copies of every original node (CSR).
     let mut start = vec![0usize; nn + 1];
-    for &p in &parent_node {
+    for &p in parent_node {
         start[p + 1] += 1;
     }
     for i in 0..nn {
@@ -353,18 +427,7 @@ pub fn insert_interfaces(mesh: &Mesh, rule: &InsertRule) -> Result<LacedMesh, Me
             is_curve: false,
         });
     }
-
-    Ok(LacedMesh {
-        coords,
-        parent_node,
-        triangles,
-        triangle_region: mesh.triangle_region.clone(),
-        regions: mesh.regions.clone(),
-        interfaces,
-        boundary,
-        original_nodes: nn,
-        interior_edges,
-    })
+    Ok(boundary)
 }
 
 fn not_an_edge(group: &str, p: usize, q: usize) -> MeshError {
