@@ -173,63 +173,20 @@ impl FrontalLu {
                 "the multifrontal LU needs a symmetric pattern".into(),
             ));
         }
-        let params = CholeskySymbolicParams {
-            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
-            supernodal_params,
-            ..Default::default()
-        };
-        let symbolic = factorize_symbolic_cholesky(
-            pattern.symbolic(),
-            Side::Lower,
-            SymmetricOrdering::Amd,
-            params,
-        )
-        .map_err(|e| SolveError::Symbolic(format!("{e:?}")))?;
-        let (perm_fwd, perm_inv) = match symbolic.perm() {
-            Some(p) => {
-                let (f, i) = p.arrays();
-                (f.to_vec(), i.to_vec())
-            }
-            None => ((0..n as u32).collect(), (0..n as u32).collect()),
-        };
-        // Supernodes: faer's, or one per column where faer chose the simplicial structure (it does when
-        // elimination costs no flops, e.g. a diagonal or tiny matrix).
-        let mut begin = Vec::new();
-        let mut end = Vec::new();
-        let mut pattern_ptr = vec![0u32];
-        let mut below: Vec<u32> = Vec::new();
-        match symbolic.raw() {
-            SymbolicCholeskyRaw::Supernodal(sn) => {
-                begin.extend_from_slice(sn.supernode_begin());
-                end.extend_from_slice(sn.supernode_end());
-                for s in 0..sn.n_supernodes() {
-                    below.extend_from_slice(sn.supernode(s).pattern());
-                    pattern_ptr.push(below.len() as u32);
-                }
-            }
-            SymbolicCholeskyRaw::Simplicial(sc) => {
-                for j in 0..n {
-                    begin.push(j as u32);
-                    end.push(j as u32 + 1);
-                    let col = &sc.row_idx()[sc.col_ptr()[j] as usize..sc.col_ptr()[j + 1] as usize];
-                    below.extend(col.iter().filter(|&&r| r as usize > j));
-                    pattern_ptr.push(below.len() as u32);
-                }
-            }
-        }
-        let ns = begin.len();
-        // Sorted, so that a child's rows map to increasing positions of its parent's front.
-        for s in 0..ns {
-            below[pattern_ptr[s] as usize..pattern_ptr[s + 1] as usize].sort_unstable();
-        }
+        let sn = supernodes(pattern, supernodal_params)?;
+        let ns = sn.len();
 
         let mut super_of = vec![0u32; n];
         for s in 0..ns {
-            super_of[begin[s] as usize..end[s] as usize].fill(s as u32);
+            super_of[sn.begin[s] as usize..sn.end[s] as usize].fill(s as u32);
         }
-        let rows = |s: usize| &below[pattern_ptr[s] as usize..pattern_ptr[s + 1] as usize];
         let parent: Vec<Option<usize>> = (0..ns)
-            .map(|s| rows(s).iter().min().map(|&r| super_of[r as usize] as usize))
+            .map(|s| {
+                sn.rows(s)
+                    .iter()
+                    .min()
+                    .map(|&r| super_of[r as usize] as usize)
+            })
             .collect();
         let postorder = postorder(&parent);
         let mut children: Vec<Vec<usize>> = vec![Vec::new(); ns];
@@ -239,109 +196,30 @@ impl FrontalLu {
             }
         }
         let flops: Vec<f64> = (0..ns)
-            .map(|s| front_flops((end[s] - begin[s]) as usize, rows(s).len()))
+            .map(|s| front_flops((sn.end[s] - sn.begin[s]) as usize, sn.rows(s).len()))
             .collect();
         let groups = split_subtrees(&postorder, &children, &flops, max_lanes, min_parallel_flops);
         let (order, lane_of, lane_nodes) = elimination_order(&postorder, &children, &groups);
 
-        // Front positions, assembly maps, the parents' slots and the storage layout, in elimination order.
         let n_lanes = lane_nodes.len();
-        let mut slot = vec![u32::MAX; n];
-        let mut parent_slot = vec![0u32; below.len()];
-        let mut in_parent_block = vec![0u32; ns];
-        let mut assembly_ptr = Vec::with_capacity(ns + 1);
-        let mut assembly = Vec::with_capacity(2 * pattern.nnz());
-        assembly_ptr.push(0u32);
-        let mut factor_ptr = vec![0usize; ns];
-        let mut perm_ptr = vec![0u32; ns];
-        let mut block_at = vec![0usize; ns];
-        let mut k_max = 0usize;
-        let mut stack_len = vec![0usize; n_lanes];
-        let mut stack_peak = vec![0usize; n_lanes];
-        let mut lane_rows = vec![0usize; n_lanes];
-        // Each lane's length of the factor and of the row permutations (the lanes are laid out in order).
-        let mut lane_values = vec![0usize; n_lanes];
-        let mut lane_perms = vec![0usize; n_lanes];
-        let mut assembly_by_super: Vec<Vec<(u32, u32)>> = vec![Vec::new(); ns];
-        let (mut total, mut total_perm) = (0usize, 0usize);
-        for &s in &order {
-            let s = s as usize;
-            let lane = lane_of[s] as usize;
-            let (b, e) = (begin[s] as usize, end[s] as usize);
-            let k = e - b;
-            let m = k + rows(s).len();
-            for (j, col) in (b..e).enumerate() {
-                slot[col] = j as u32;
-            }
-            for (a, &r) in rows(s).iter().enumerate() {
-                slot[r as usize] = (k + a) as u32;
-            }
-            for &c in &children[s] {
-                let range = pattern_ptr[c] as usize..pattern_ptr[c + 1] as usize;
-                for q in range {
-                    let r = below[q] as usize;
-                    if slot[r] == u32::MAX {
-                        return Err(SolveError::Symbolic(
-                            "a child's rows are not in its parent's front".into(),
-                        ));
-                    }
-                    parent_slot[q] = slot[r];
-                    if (slot[r] as usize) < k {
-                        in_parent_block[c] += 1;
-                    }
-                }
-                // A child's block leaves its lane's stack here if it lies in this lane's; the blocks of
-                // the other lanes' subtree roots stay where they are until the next factorisation.
-                if lane_of[c] as usize == lane {
-                    stack_len[lane] -= rows(c).len().pow(2);
-                }
-            }
-            let map = &mut assembly_by_super[s];
-            for (j, new_col) in (b..e).enumerate() {
-                let old_col = perm_fwd[new_col] as usize;
-                for q in pattern.col_ptr[old_col] as usize..pattern.col_ptr[old_col + 1] as usize {
-                    let new_row = perm_inv[pattern.row_idx[q] as usize] as usize;
-                    if new_row < b {
-                        continue;
-                    }
-                    let i = slot[new_row] as usize;
-                    if i == u32::MAX as usize {
-                        return Err(SolveError::Symbolic(
-                            "an entry lies outside the Cholesky structure".into(),
-                        ));
-                    }
-                    // Column part (L11, U11, L21) into the panel, row part into U12 (k × p).
-                    map.push((q as u32, (i + j * m) as u32));
-                    if new_row >= e {
-                        map.push((transpose[q], (m * k + j + (i - k) * k) as u32));
-                    }
-                }
-            }
-            if m * k + k * (m - k) > u32::MAX as usize {
-                return Err(SolveError::Symbolic("a front exceeds the u32 range".into()));
-            }
-            for col in b..e {
-                slot[col] = u32::MAX;
-            }
-            for &r in rows(s) {
-                slot[r as usize] = u32::MAX;
-            }
-            factor_ptr[s] = total;
-            total += m * k + k * (m - k);
-            lane_values[lane] += m * k + k * (m - k);
-            perm_ptr[s] = total_perm as u32;
-            total_perm += k;
-            lane_perms[lane] += k;
-            k_max = k_max.max(k);
-            lane_rows[lane] = lane_rows[lane].max(m - k);
-            block_at[s] = stack_len[lane];
-            stack_len[lane] += (m - k).pow(2);
-            stack_peak[lane] = stack_peak[lane].max(stack_len[lane]);
-        }
-        for s in 0..ns {
-            assembly.extend_from_slice(&assembly_by_super[s]);
-            assembly_ptr.push(assembly.len() as u32);
-        }
+        let Layout {
+            parent_slot,
+            in_parent_block,
+            assembly_ptr,
+            assembly,
+            factor_ptr,
+            perm_ptr,
+            block_at,
+            k_max,
+            stack_peak,
+            lane_rows,
+            lane_values,
+            lane_perms,
+            total,
+            total_perm,
+        } = layout(
+            pattern, transpose, &sn, &children, &order, &lane_of, n_lanes,
+        )?;
         let mut children_ptr = Vec::with_capacity(ns + 1);
         let mut children_flat = Vec::with_capacity(ns);
         children_ptr.push(0u32);
@@ -373,12 +251,12 @@ impl FrontalLu {
         Ok(FrontalLu {
             plan: Plan {
                 n,
-                perm_fwd,
+                perm_fwd: sn.perm_fwd,
                 order,
-                begin,
-                end,
-                pattern_ptr,
-                pattern: below,
+                begin: sn.begin,
+                end: sn.end,
+                pattern_ptr: sn.pattern_ptr,
+                pattern: sn.below,
                 parent_slot,
                 in_parent_block,
                 children_ptr,
@@ -810,6 +688,243 @@ fn eliminate_lane(
         stack[start..start + p * p].copy_from_slice(f22);
     }
     Ok(())
+}
+
+/// Supernodes of the Cholesky structure of the pattern in faer's fill-reducing (AMD) order, with the rows
+/// below each supernode's diagonal block.
+struct Supernodes {
+    /// The fill-reducing permutation and its inverse.
+    perm_fwd: Vec<u32>,
+    perm_inv: Vec<u32>,
+    /// Columns `begin[s]..end[s]` form supernode `s`.
+    begin: Vec<u32>,
+    end: Vec<u32>,
+    /// Rows below supernode `s`: `below[pattern_ptr[s]..pattern_ptr[s + 1]]`, sorted.
+    pattern_ptr: Vec<u32>,
+    below: Vec<u32>,
+}
+
+impl Supernodes {
+    fn len(&self) -> usize {
+        self.begin.len()
+    }
+
+    /// Rows below supernode `s`.
+    fn rows(&self, s: usize) -> &[u32] {
+        &self.below[self.pattern_ptr[s] as usize..self.pattern_ptr[s + 1] as usize]
+    }
+}
+
+/// faer's symbolic Cholesky analysis of `pattern` as [`Supernodes`].
+fn supernodes(
+    pattern: &Pattern,
+    supernodal_params: SymbolicSupernodalParams<'_>,
+) -> Result<Supernodes, SolveError> {
+    let n = pattern.n;
+    let params = CholeskySymbolicParams {
+        supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+        supernodal_params,
+        ..Default::default()
+    };
+    let symbolic = factorize_symbolic_cholesky(
+        pattern.symbolic(),
+        Side::Lower,
+        SymmetricOrdering::Amd,
+        params,
+    )
+    .map_err(|e| SolveError::Symbolic(format!("{e:?}")))?;
+    let (perm_fwd, perm_inv) = match symbolic.perm() {
+        Some(p) => {
+            let (f, i) = p.arrays();
+            (f.to_vec(), i.to_vec())
+        }
+        None => ((0..n as u32).collect(), (0..n as u32).collect()),
+    };
+    // Supernodes: faer's, or one per column where faer chose the simplicial structure (it does when
+    // elimination costs no flops, e.g. a diagonal or tiny matrix).
+    let mut begin = Vec::new();
+    let mut end = Vec::new();
+    let mut pattern_ptr = vec![0u32];
+    let mut below: Vec<u32> = Vec::new();
+    match symbolic.raw() {
+        SymbolicCholeskyRaw::Supernodal(sn) => {
+            begin.extend_from_slice(sn.supernode_begin());
+            end.extend_from_slice(sn.supernode_end());
+            for s in 0..sn.n_supernodes() {
+                below.extend_from_slice(sn.supernode(s).pattern());
+                pattern_ptr.push(below.len() as u32);
+            }
+        }
+        SymbolicCholeskyRaw::Simplicial(sc) => {
+            for j in 0..n {
+                begin.push(j as u32);
+                end.push(j as u32 + 1);
+                let col = &sc.row_idx()[sc.col_ptr()[j] as usize..sc.col_ptr()[j + 1] as usize];
+                below.extend(col.iter().filter(|&&r| r as usize > j));
+                pattern_ptr.push(below.len() as u32);
+            }
+        }
+    }
+    let ns = begin.len();
+    // Sorted, so that a child's rows map to increasing positions of its parent's front.
+    for s in 0..ns {
+        below[pattern_ptr[s] as usize..pattern_ptr[s + 1] as usize].sort_unstable();
+    }
+    Ok(Supernodes {
+        perm_fwd,
+        perm_inv,
+        begin,
+        end,
+        pattern_ptr,
+        below,
+    })
+}
+
+/// Where everything of the numeric factorisation goes, in elimination order: front positions, assembly maps,
+/// the parents' slots and the storage layout of the factor and of every lane's stack.
+struct Layout {
+    parent_slot: Vec<u32>,
+    in_parent_block: Vec<u32>,
+    assembly_ptr: Vec<u32>,
+    assembly: Vec<(u32, u32)>,
+    factor_ptr: Vec<usize>,
+    perm_ptr: Vec<u32>,
+    block_at: Vec<usize>,
+    k_max: usize,
+    /// Per lane: peak stack length, largest rows below a block, length of the factor and of the row
+    /// permutations.
+    stack_peak: Vec<usize>,
+    lane_rows: Vec<usize>,
+    lane_values: Vec<usize>,
+    lane_perms: Vec<usize>,
+    /// Length of the factor and of the row permutations.
+    total: usize,
+    total_perm: usize,
+}
+
+/// Lays the factorisation out for supernodes `sn` eliminated in `order` by lanes `lane_of` (of `n_lanes`).
+fn layout(
+    pattern: &Pattern,
+    transpose: &[u32],
+    sn: &Supernodes,
+    children: &[Vec<usize>],
+    order: &[u32],
+    lane_of: &[u32],
+    n_lanes: usize,
+) -> Result<Layout, SolveError> {
+    let (n, ns) = (pattern.n, sn.len());
+    let mut slot = vec![u32::MAX; n];
+    let mut parent_slot = vec![0u32; sn.below.len()];
+    let mut in_parent_block = vec![0u32; ns];
+    let mut assembly_ptr = Vec::with_capacity(ns + 1);
+    let mut assembly = Vec::with_capacity(2 * pattern.nnz());
+    assembly_ptr.push(0u32);
+    let mut factor_ptr = vec![0usize; ns];
+    let mut perm_ptr = vec![0u32; ns];
+    let mut block_at = vec![0usize; ns];
+    let mut k_max = 0usize;
+    let mut stack_len = vec![0usize; n_lanes];
+    let mut stack_peak = vec![0usize; n_lanes];
+    let mut lane_rows = vec![0usize; n_lanes];
+    // Each lane's length of the factor and of the row permutations (the lanes are laid out in order).
+    let mut lane_values = vec![0usize; n_lanes];
+    let mut lane_perms = vec![0usize; n_lanes];
+    let mut assembly_by_super: Vec<Vec<(u32, u32)>> = vec![Vec::new(); ns];
+    let (mut total, mut total_perm) = (0usize, 0usize);
+    for &s in order {
+        let s = s as usize;
+        let lane = lane_of[s] as usize;
+        let (b, e) = (sn.begin[s] as usize, sn.end[s] as usize);
+        let k = e - b;
+        let m = k + sn.rows(s).len();
+        for (j, col) in (b..e).enumerate() {
+            slot[col] = j as u32;
+        }
+        for (a, &r) in sn.rows(s).iter().enumerate() {
+            slot[r as usize] = (k + a) as u32;
+        }
+        for &c in &children[s] {
+            let range = sn.pattern_ptr[c] as usize..sn.pattern_ptr[c + 1] as usize;
+            for q in range {
+                let r = sn.below[q] as usize;
+                if slot[r] == u32::MAX {
+                    return Err(SolveError::Symbolic(
+                        "a child's rows are not in its parent's front".into(),
+                    ));
+                }
+                parent_slot[q] = slot[r];
+                if (slot[r] as usize) < k {
+                    in_parent_block[c] += 1;
+                }
+            }
+            // A child's block leaves its lane's stack here if it lies in this lane's; the blocks of
+            // the other lanes' subtree roots stay where they are until the next factorisation.
+            if lane_of[c] as usize == lane {
+                stack_len[lane] -= sn.rows(c).len().pow(2);
+            }
+        }
+        let map = &mut assembly_by_super[s];
+        for (j, new_col) in (b..e).enumerate() {
+            let old_col = sn.perm_fwd[new_col] as usize;
+            for q in pattern.col_ptr[old_col] as usize..pattern.col_ptr[old_col + 1] as usize {
+                let new_row = sn.perm_inv[pattern.row_idx[q] as usize] as usize;
+                if new_row < b {
+                    continue;
+                }
+                let i = slot[new_row] as usize;
+                if i == u32::MAX as usize {
+                    return Err(SolveError::Symbolic(
+                        "an entry lies outside the Cholesky structure".into(),
+                    ));
+                }
+                // Column part (L11, U11, L21) into the panel, row part into U12 (k × p).
+                map.push((q as u32, (i + j * m) as u32));
+                if new_row >= e {
+                    map.push((transpose[q], (m * k + j + (i - k) * k) as u32));
+                }
+            }
+        }
+        if m * k + k * (m - k) > u32::MAX as usize {
+            return Err(SolveError::Symbolic("a front exceeds the u32 range".into()));
+        }
+        for col in b..e {
+            slot[col] = u32::MAX;
+        }
+        for &r in sn.rows(s) {
+            slot[r as usize] = u32::MAX;
+        }
+        factor_ptr[s] = total;
+        total += m * k + k * (m - k);
+        lane_values[lane] += m * k + k * (m - k);
+        perm_ptr[s] = total_perm as u32;
+        total_perm += k;
+        lane_perms[lane] += k;
+        k_max = k_max.max(k);
+        lane_rows[lane] = lane_rows[lane].max(m - k);
+        block_at[s] = stack_len[lane];
+        stack_len[lane] += (m - k).pow(2);
+        stack_peak[lane] = stack_peak[lane].max(stack_len[lane]);
+    }
+    for s in 0..ns {
+        assembly.extend_from_slice(&assembly_by_super[s]);
+        assembly_ptr.push(assembly.len() as u32);
+    }
+    Ok(Layout {
+        parent_slot,
+        in_parent_block,
+        assembly_ptr,
+        assembly,
+        factor_ptr,
+        perm_ptr,
+        block_at,
+        k_max,
+        stack_peak,
+        lane_rows,
+        lane_values,
+        lane_perms,
+        total,
+        total_perm,
+    })
 }
 
 /// Flops of eliminating a supernode of `k` columns with `p` rows below it: the panel's LU, `U12` and the
