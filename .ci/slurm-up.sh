@@ -44,6 +44,8 @@ MpiDefault=none
 SchedulerType=sched/backfill
 SelectType=select/cons_tres
 SelectTypeParameters=CR_Core_Memory
+# Without it a job that gives no --mem is allotted the whole node's memory, and array tasks run one at a time.
+DefMemPerCPU=1024
 ReturnToService=2
 JobAcctGatherType=jobacct_gather/none
 AccountingStorageType=accounting_storage/none

@@ -207,7 +207,8 @@ fn dispatch(command: Command) -> Result<()> {
         } => {
             let c = Case::load(&case)?;
             let sizes = czfem::study::parse_sizes(&sizes)?;
-            let rows = czfem::study::converge_with_progress(&c, &sizes, seeds, jobs, &out, &|r| {
+            let runner = czfem::study::Runner::Process(std::env::current_exe()?);
+            let rows = czfem::study::converge_with(&c, &sizes, seeds, jobs, &out, &runner, &|r| {
                 let (size, seed) = (r.size.unwrap_or(f64::NAN), r.seed.unwrap_or(0));
                 eprintln!(
                     "h = {size:.3e} m, seed {seed}: {} ({:.1} s)",

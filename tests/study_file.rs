@@ -173,3 +173,46 @@ fn a_dry_run_writes_the_manifest_and_collect_lists_every_run() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--only-missing"));
 }
+
+#[test]
+fn converge_is_a_mesh_study_that_status_and_collect_read() {
+    require_gmsh();
+    let dir = tempfile::tempdir().expect("tempdir");
+    write_bar_case(dir.path());
+    let args = [
+        "converge", "bar.toml", "--sizes", "0.01", "--seeds", "2", "--jobs", "2",
+    ];
+    czfem_ok(dir.path(), &[&args[..], &["--out", "c"]].concat());
+    let (header, rows) = read_csv(&dir.path().join("c/convergence.csv"));
+    assert_eq!(header.join(","), czfem::study::CSV_HEADER);
+    assert_eq!(rows.len(), 2);
+    for (row, seed) in rows.iter().zip(["1", "2"]) {
+        assert_eq!(cell(&header, row, "status"), "completed");
+        assert_eq!(cell(&header, row, "seed"), seed);
+        assert!(cell(&header, row, "run_dir").ends_with(&format!("_h10mm_seed{seed}")));
+    }
+    assert!(dir.path().join("c/convergence.png").is_file());
+    let status = czfem_ok(dir.path(), &["study", "status", "c"]);
+    assert!(status.contains("2 runs: 2 done"), "{status}");
+    // Counts far beyond the limit are refused with a message, not an allocation abort.
+    let o = czfem(
+        dir.path(),
+        &[
+            "converge",
+            "bar.toml",
+            "--sizes",
+            "0.01",
+            "--seeds",
+            "4294967296",
+            "--out",
+            "big",
+        ],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.starts_with("error: ") && err.contains("limit of 10000 runs"),
+        "{err}"
+    );
+    assert!(!dir.path().join("big").exists());
+}

@@ -157,7 +157,10 @@ fn start(a: &StartArgs) -> Result<()> {
     match a.executor {
         Executor::Local => {
             let jobs = a.jobs.unwrap_or(1);
-            local::execute(&dir, &manifest, &todo, jobs, &|run, row| {
+            let exe =
+                std::env::current_exe().map_err(super::io_err("finding the czfem executable"))?;
+            let runner = local::Runner::Process(exe);
+            local::execute(&dir, &manifest, &todo, jobs, &runner, &|run, row| {
                 eprintln!(
                     "run {} {}: {} ({:.1} s)",
                     run.index, run.label, row.status, row.wall_s

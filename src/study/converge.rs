@@ -21,11 +21,12 @@
 use super::collect::gather;
 use super::expand::plan;
 use super::figure::{write_or_remove, XAxis};
+use super::local::{self, Runner};
 use super::manifest::{prepare, Manifest};
 use super::record::StudyRow;
 use super::spec::{Axis, Combine, Setting, StudySpec};
 use super::table::write_csv;
-use super::{local, StudyError, MAX_RUNS};
+use super::{StudyError, MAX_RUNS};
 use crate::case::Case;
 use std::path::Path;
 
@@ -165,6 +166,27 @@ pub fn converge_with_progress(
     out_dir: &Path,
     progress: &(dyn Fn(&StudyRow) + Sync),
 ) -> Result<Vec<StudyRow>, StudyError> {
+    converge_with(
+        case,
+        sizes,
+        seeds,
+        jobs,
+        out_dir,
+        &Runner::InProcess,
+        progress,
+    )
+}
+
+/// [`converge_with_progress`] with each run executed by `runner` (`czfem converge` runs child processes).
+pub fn converge_with(
+    case: &Case,
+    sizes: &[f64],
+    seeds: usize,
+    jobs: usize,
+    out_dir: &Path,
+    runner: &Runner,
+    progress: &(dyn Fn(&StudyRow) + Sync),
+) -> Result<Vec<StudyRow>, StudyError> {
     let spec = mesh_study(case, sizes, seeds, jobs, out_dir)?;
     let plan = plan(&spec)?;
     let axes = vec!["mesh.size".to_string(), "mesh.seed".to_string()];
@@ -175,7 +197,9 @@ pub fn converge_with_progress(
         .filter(|e| e.state.needs_run())
         .map(|e| e.run.index)
         .collect();
-    local::execute(out_dir, &manifest, &todo, jobs, &|_, row| progress(row))?;
+    local::execute(out_dir, &manifest, &todo, jobs, runner, &|_, row| {
+        progress(row)
+    })?;
     let rows: Vec<StudyRow> = gather(out_dir, &manifest)
         .into_iter()
         .map(|e| e.row)

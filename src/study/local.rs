@@ -1,21 +1,38 @@
 //! The local executor: `jobs` worker threads take the given runs in order, each through
 //! [`record::run_one`] (the same path as a Slurm array task), each run's log in `logs/<index>.log`.
+//!
+//! [`Runner::Process`] runs every run in a child process `czfem study run-one DIR/manifest.json INDEX
+//! --force`, as a Slurm array task does: the same code path under both executors, and a run that aborts,
+//! runs out of memory or is killed loses only itself (it stays missing), never the whole study.
+//! [`Runner::InProcess`] calls [`record::run_one`] in the worker thread (for the library and its tests,
+//! whose binary is not czfem).
 
 use super::manifest::{Manifest, ManifestRun};
 use super::record::{self, StudyRow};
 use super::{create_dir, StudyError};
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
+/// How the local executor runs one run.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Runner {
+    /// In the worker thread.
+    InProcess,
+    /// In a child process of this czfem executable.
+    Process(PathBuf),
+}
+
 /// Runs `indices` of the study in `dir` with `jobs` (≥ 1) worker threads; `progress` sees every row as its
-/// run is recorded (from the worker thread). Returns the rows in the order of `indices`.
+/// run ends (from the worker thread). Returns the rows in the order of `indices`.
 pub fn execute(
     dir: &Path,
     manifest: &Manifest,
     indices: &[usize],
     jobs: usize,
+    runner: &Runner,
     progress: &(dyn Fn(&ManifestRun, &StudyRow) + Sync),
 ) -> Result<Vec<StudyRow>, StudyError> {
     if jobs == 0 {
@@ -35,7 +52,10 @@ pub fn execute(
                 let Some(&index) = indices.get(slot) else {
                     break;
                 };
-                let result = run_logged(dir, manifest, index);
+                let result = match runner {
+                    Runner::InProcess => run_logged(dir, manifest, index),
+                    Runner::Process(exe) => run_child(exe, dir, manifest, index, jobs),
+                };
                 if let (Ok(row), Some(run)) = (&result, manifest.run(index)) {
                     progress(run, row);
                 }
@@ -80,4 +100,55 @@ fn run_logged(dir: &Path, manifest: &Manifest, index: usize) -> Result<StudyRow,
             let _ = writeln!(f, "{line}");
         }
     })
+}
+
+/// Runs `index` in a child process, its output appended to the run's log; the row is the child's record,
+/// or (no record: the child aborted or was killed) a row saying so, which leaves the run missing.
+fn run_child(
+    exe: &Path,
+    dir: &Path,
+    manifest: &Manifest,
+    index: usize,
+    jobs: usize,
+) -> Result<StudyRow, StudyError> {
+    let run = manifest.run(index).ok_or_else(|| StudyError::Folder {
+        dir: dir.to_path_buf(),
+        message: format!("the manifest has no run {index}"),
+    })?;
+    let log_path = dir.join(run.log());
+    let open = || {
+        std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&log_path)
+            .map_err(super::io_err(format!("opening {}", log_path.display())))
+    };
+    let mut command = Command::new(exe);
+    command
+        .args(["study", "run-one"])
+        .arg(dir.join(super::manifest::MANIFEST))
+        .arg(index.to_string())
+        .arg("--force")
+        .stdin(Stdio::null())
+        .stdout(open()?)
+        .stderr(open()?);
+    if std::env::var_os("RAYON_NUM_THREADS").is_none() {
+        // The runs share the cores: each child gets its part, as a Slurm task gets its --cpus-per-task.
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        command.env("RAYON_NUM_THREADS", (cores / jobs).max(1).to_string());
+    }
+    let status = command
+        .status()
+        .map_err(super::io_err(format!("starting {}", exe.display())))?;
+    Ok(record::read_row(dir, run).unwrap_or_else(|| {
+        StudyRow::empty(
+            None,
+            None,
+            run.dir.clone(),
+            format!(
+                "missing: the run's process ended ({status}) without recording it; see {}",
+                run.log().display()
+            ),
+        )
+    }))
 }

@@ -31,7 +31,8 @@ pub mod state;
 pub mod stats;
 pub mod table;
 
-pub use converge::{converge, converge_with_progress, parse_sizes};
+pub use converge::{converge, converge_with, converge_with_progress, parse_sizes};
+pub use local::Runner;
 pub use record::StudyRow;
 pub use stats::{size_stats, summary_table, SizeStats, Spread};
 pub use table::{csv_line, write_csv, CSV_HEADER};
