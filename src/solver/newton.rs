@@ -284,6 +284,12 @@ impl<'m> System<'m> {
             ff += ext * ext;
         }
         self.time_assembly += t0.elapsed().as_secs_f64();
+        if !in_square_range(rr) || !in_square_range(ff) {
+            // forces beyond ~1e154 N or below ~1e-154 N: their squares overflow or underflow
+            let ext = (0..model.dofs.n_eq)
+                .map(|e| state.lambda * model.reference_load[e] + model.constant_load[e]);
+            return Ok((scaled_norm(self.residual.iter().copied()), scaled_norm(ext)));
+        }
         Ok((rr.sqrt(), ff.sqrt()))
     }
 
@@ -376,8 +382,9 @@ impl<'m> System<'m> {
         previous: Option<&[[PointResult; 2]]>,
     ) -> Result<(f64, Linearised), NewtonFailure> {
         let (rnorm, fnorm) = self.evaluate_against(committed, state, true, previous)?;
-        let rel = rnorm / fnorm.max(settings.force_floor).max(f64::MIN_POSITIVE);
-        if !rel.is_finite() {
+        let scale = fnorm.max(settings.force_floor);
+        let rel = rnorm / scale.max(f64::MIN_POSITIVE);
+        if !rel.is_finite() || !scale.is_finite() {
             return Err(NewtonFailure::NotFinite);
         }
         let da: Vec<f64> = state.a.iter().zip(&start.a).map(|(a, b)| a - b).collect();
@@ -748,4 +755,34 @@ fn debug_enabled() -> bool {
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Whether a sum of squares can be trusted: finite and normal (an overflowed sum is infinite; a subnormal
+/// or zero sum may have lost nonzero squares to underflow, and [`scaled_norm`] tells).
+fn in_square_range(sum: f64) -> bool {
+    sum.is_finite() && sum >= f64::MIN_POSITIVE
+}
+
+/// `‖v‖₂` computed as `m ‖v/m‖₂` with `m = max |v_i|`: free of overflow and underflow at any scale
+/// (`NaN` if an entry is).
+pub fn scaled_norm(v: impl Iterator<Item = f64> + Clone) -> f64 {
+    let m = v.clone().fold(0.0f64, |m, x| m.max(x.abs()));
+    if m == 0.0 || !m.is_finite() {
+        return if v.clone().any(f64::is_nan) {
+            f64::NAN
+        } else {
+            m
+        };
+    }
+    m * v.map(|x| (x / m) * (x / m)).sum::<f64>().sqrt()
+}
+
+/// `‖v‖₂`: the plain sum of squares where it is exact to round-off, else [`scaled_norm`].
+pub fn norm(v: &[f64]) -> f64 {
+    let s: f64 = v.iter().map(|x| x * x).sum();
+    if in_square_range(s) {
+        s.sqrt()
+    } else {
+        scaled_norm(v.iter().copied())
+    }
 }

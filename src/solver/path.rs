@@ -14,7 +14,7 @@
 //! control when dissipation stalls or its constraint turns singular (everything softened).
 
 use super::control::{Constraint, Mode};
-use super::newton::{Converged, NewtonFailure, NewtonSettings, Relaxation, State, System};
+use super::newton::{norm, Converged, NewtonFailure, NewtonSettings, Relaxation, State, System};
 use crate::case::{ControlMode, ControlSpec, StopSpec};
 use crate::cracks::{
     centroid_of, crack_counts, interface_cracked, interface_midpoint, interface_mode, loading_axis,
@@ -169,6 +169,16 @@ impl Sizes {
             Mode::Displacement => self.platen,
             Mode::Dissipation => self.dissipation,
         }
+    }
+
+    /// Cuts the size of `mode` to `factor` × the increment `attempted` (when a control target clamped the
+    /// attempt below the size, cutting the size alone would retry the very same increment).
+    fn cut_below(&mut self, mode: Mode, attempted: f64, factor: f64) {
+        let size = self.get(mode);
+        if attempted < size {
+            self.scale(mode, attempted / size);
+        }
+        self.scale(mode, factor);
     }
 
     fn scale(&mut self, mode: Mode, factor: f64) {
@@ -459,6 +469,13 @@ impl<'m, 'o> Runner<'m, 'o> {
             return Err(PathError::Config(
                 "the reference load is zero: give a platen a `force` or add a load with scale = \"lambda\"".into(),
             ));
+        }
+        if f_ref_norm < f64::MIN_POSITIVE {
+            return Err(PathError::Config(format!(
+                "the reference load |f̂| = {f_ref_norm:e} N is too small to compute with (below {:e}): give \
+                 the platen `force` or the load a magnitude well inside the range of doubles, such as 1 N",
+                f64::MIN_POSITIVE
+            )));
         }
         let load_platen = model.load_platen;
         let platen_master = load_platen.and_then(|p| model.platens[p].master);
@@ -924,9 +941,25 @@ impl<'m, 'o> Runner<'m, 'o> {
                             plan.mode.name(),
                             plan.size
                         ));
-                        self.sizes.scale(plan.mode, factor);
+                        self.sizes.cut_below(plan.mode, plan.size, factor);
                         self.system.lu.set_lu_fallback(lu_fallback);
                         continue;
+                    }
+                    if error.abs() > allowed && !jump {
+                        // never commit a step the accuracy control rejected
+                        return Ok((
+                            format!(
+                                "stopped: step {step}: the energy accuracy control rejected every attempt: \
+                                 the last one ({} control, increment {:.3e}) converged with an energy \
+                                 imbalance of {error:.3e} J against the {allowed:.3e} J allowed, after \
+                                 {accuracy_retries} smaller retries (λ = {:.6e}, load {:.6e} N)",
+                                plan.mode.name(),
+                                plan.size,
+                                self.state.lambda,
+                                self.last_load()
+                            ),
+                            false,
+                        ));
                     }
                     if rescue {
                         let w = self.ledger.external_work + dw;
@@ -1175,7 +1208,7 @@ impl<'m, 'o> Runner<'m, 'o> {
                             false,
                         ));
                     }
-                    self.sizes.scale(plan.mode, 0.5);
+                    self.sizes.cut_below(plan.mode, plan.size, 0.5);
                 }
             }
         }
@@ -1678,10 +1711,6 @@ fn stored(state: &State) -> f64 {
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-fn norm(a: &[f64]) -> f64 {
-    dot(a, a).sqrt()
 }
 
 /// The smallest load factor at which an interface point reaches its strength along the elastic response
