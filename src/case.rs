@@ -111,6 +111,14 @@ pub struct MeshSpec {
     /// Random seed passed to gmsh (`.geo` only), for mesh-orientation studies.
     #[serde(default)]
     pub seed: Option<u64>,
+    /// Largest number of triangles gmsh may be asked for (`.geo` only; default
+    /// [`crate::mesh::gmsh::DEFAULT_MAX_TRIANGLES`]): estimated from the geometry and `h` before meshing,
+    /// and refused beyond this bound. `czfem run/check/mesh --max-triangles N` overrides it.
+    #[serde(default)]
+    pub max_triangles: Option<u64>,
+    /// Time limit of one gmsh run (s; `.geo` only; default [`crate::mesh::gmsh::DEFAULT_TIMEOUT_S`]).
+    #[serde(default)]
+    pub gmsh_timeout: Option<f64>,
 }
 
 /// `[analysis]`.
@@ -659,10 +667,11 @@ pub struct ReportSpec {
 impl Case {
     /// Reads and validates a case file.
     pub fn load(path: &Path) -> Result<Case, CaseError> {
-        let text = std::fs::read_to_string(path).map_err(|source| CaseError::Io {
-            path: path.into(),
-            source,
-        })?;
+        let text = crate::fsio::read_text_bounded(path, crate::fsio::MAX_TEXT_BYTES, "a case file")
+            .map_err(|e| CaseError::Io {
+                path: path.into(),
+                source: e.into_io(),
+            })?;
         Case::parse(&text, path)
     }
 
@@ -704,16 +713,47 @@ impl Case {
 
     /// Checks everything that does not need the mesh; group names are checked when the model is built.
     fn validate(&self) -> Result<(), CaseError> {
-        let positive = |key: &str, v: f64| -> Result<(), CaseError> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(self.invalid(key, format!("must be a positive number, got {v}")))
-            }
-        };
-        positive("analysis.thickness", self.analysis.thickness)?;
+        self.validate_name()?;
+        self.validate_mesh()?;
+        self.validate_materials()?;
+        self.validate_interfaces()?;
+        self.validate_supports()?;
+        let platens = self.validate_platens()?;
+        self.validate_loads()?;
+        self.validate_control(&platens)?;
+        self.validate_stop()?;
+        self.validate_report()
+    }
+
+    /// `key` must be a positive finite number.
+    fn positive(&self, key: &str, v: f64) -> Result<(), CaseError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(self.invalid(key, format!("must be a positive number, got {v}")))
+        }
+    }
+
+    /// The name becomes the folder `out/<name>`: it must be a plain file name, so that nothing is written
+    /// outside `out/`.
+    fn validate_name(&self) -> Result<(), CaseError> {
+        let name = self.name();
+        if let Err(reason) = plain_file_name(&name) {
+            return Err(self.invalid("name", format!("{name:?} {reason}")));
+        }
+        Ok(())
+    }
+
+    fn validate_mesh(&self) -> Result<(), CaseError> {
+        self.positive("analysis.thickness", self.analysis.thickness)?;
         if let Some(h) = self.mesh.size {
-            positive("mesh.size", h)?;
+            self.positive("mesh.size", h)?;
+        }
+        if let Some(t) = self.mesh.gmsh_timeout {
+            self.positive("mesh.gmsh_timeout", t)?;
+        }
+        if self.mesh.max_triangles == Some(0) {
+            return Err(self.invalid("mesh.max_triangles", "must be at least 1"));
         }
         let ext = self
             .mesh
@@ -733,11 +773,15 @@ impl Case {
                 "`size` and `seed` apply to .geo files only (a .msh is read as is)",
             ));
         }
+        Ok(())
+    }
+
+    fn validate_materials(&self) -> Result<(), CaseError> {
         if self.materials.is_empty() {
             return Err(self.invalid("materials", "no material defined"));
         }
         for (name, m) in &self.materials {
-            positive(&format!("materials.{name}.young"), m.young)?;
+            self.positive(&format!("materials.{name}.young"), m.young)?;
             if !(m.poisson > -1.0 && m.poisson < 0.5) {
                 return Err(self.invalid(
                     format!("materials.{name}.poisson"),
@@ -745,9 +789,10 @@ impl Case {
                 ));
             }
             if let Some(c) = &m.cohesive {
-                c.validate().map_err(|e| {
-                    self.invalid(format!("materials.{name}.cohesive"), e.to_string())
-                })?;
+                let key = format!("materials.{name}.cohesive");
+                c.validate()
+                    .map_err(|e| self.invalid(&key, e.to_string()))?;
+                resolvable_friction(c).map_err(|e| self.invalid(format!("{key}.phi_deg"), e))?;
             }
         }
         if self.regions.is_empty() {
@@ -756,6 +801,10 @@ impl Case {
         for (region, mat) in &self.regions {
             self.material_exists(&format!("regions.{region}"), mat)?;
         }
+        Ok(())
+    }
+
+    fn validate_interfaces(&self) -> Result<(), CaseError> {
         if let Some(m) = &self.interfaces.material {
             self.material_exists("interfaces.material", m)?;
         }
@@ -791,6 +840,10 @@ impl Case {
                 return Err(self.invalid(key, format!("must lie in [0, 2], got {}", h.cov)));
             }
         }
+        Ok(())
+    }
+
+    fn validate_supports(&self) -> Result<(), CaseError> {
         for (i, s) in self.supports.iter().enumerate() {
             if s.x.is_none() && s.y.is_none() {
                 return Err(self.invalid(
@@ -806,6 +859,11 @@ impl Case {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// Checks the platens and returns their names.
+    fn validate_platens(&self) -> Result<Vec<String>, CaseError> {
         let mut names = Vec::new();
         for (i, p) in self.platens.iter().enumerate() {
             let name = p.name.clone().unwrap_or_else(|| p.group.clone());
@@ -826,6 +884,10 @@ impl Case {
             }
             names.push(name);
         }
+        Ok(names)
+    }
+
+    fn validate_loads(&self) -> Result<(), CaseError> {
         for (i, l) in self.loads.iter().enumerate() {
             let key = format!("loads[{i}]");
             match l.kind {
@@ -848,11 +910,15 @@ impl Case {
                 }
             }
         }
+        Ok(())
+    }
+
+    fn validate_control(&self, platens: &[String]) -> Result<(), CaseError> {
         if let Some(p) = &self.control.platen {
-            if !names.contains(p) {
+            if !platens.contains(p) {
                 return Err(self.invalid(
                     "control.platen",
-                    format!("no platen `{p}`; platens: {names:?}"),
+                    format!("no platen `{p}`; platens: {platens:?}"),
                 ));
             }
         }
@@ -865,6 +931,39 @@ impl Case {
                 ));
             }
         }
+        self.validate_tolerances()?;
+        let c = &self.control;
+        if let Some(v) = c.initial_increment {
+            if !(v.is_finite() && v != 0.0) {
+                return Err(self.invalid("control.initial_increment", "must be finite and nonzero"));
+            }
+        }
+        if let Some(t) = &c.targets {
+            if !matches!(c.mode, ControlMode::Indirect | ControlMode::Displacement) {
+                return Err(self.invalid(
+                    "control.targets",
+                    "targets need mode = \"indirect\" or \"displacement\"",
+                ));
+            }
+            if t.is_empty() || !t.iter().all(|v| v.is_finite()) {
+                return Err(self.invalid(
+                    "control.targets",
+                    "give a non-empty list of finite values (m)",
+                ));
+            }
+        }
+        if c.load_steps == Some(0) {
+            return Err(self.invalid("control.load_steps", "must be at least 1"));
+        }
+        let needs_monitor = matches!(c.mode, ControlMode::Indirect);
+        if needs_monitor && c.monitor.is_none() {
+            return Err(self.invalid("control.monitor", "indirect control needs a monitor"));
+        }
+        Ok(())
+    }
+
+    /// The tolerances and iteration counts of `[control]`.
+    fn validate_tolerances(&self) -> Result<(), CaseError> {
         let c = &self.control;
         if !(c.tolerance > 0.0 && c.tolerance < 1.0) {
             return Err(self.invalid(
@@ -893,38 +992,16 @@ impl Case {
                 "need max_iterations ≥ 2 and 1 ≤ optimal_iterations ≤ max_iterations",
             ));
         }
-        if let Some(v) = c.initial_increment {
-            if !(v.is_finite() && v != 0.0) {
-                return Err(self.invalid("control.initial_increment", "must be finite and nonzero"));
-            }
-        }
-        if let Some(t) = &c.targets {
-            if !matches!(c.mode, ControlMode::Indirect | ControlMode::Displacement) {
-                return Err(self.invalid(
-                    "control.targets",
-                    "targets need mode = \"indirect\" or \"displacement\"",
-                ));
-            }
-            if t.is_empty() || !t.iter().all(|v| v.is_finite()) {
-                return Err(self.invalid(
-                    "control.targets",
-                    "give a non-empty list of finite values (m)",
-                ));
-            }
-        }
         if !(c.energy_tolerance > 0.0 && c.energy_tolerance <= 1.0) {
             return Err(self.invalid(
                 "control.energy_tolerance",
                 format!("must lie in (0, 1], got {}", c.energy_tolerance),
             ));
         }
-        if c.load_steps == Some(0) {
-            return Err(self.invalid("control.load_steps", "must be at least 1"));
-        }
-        let needs_monitor = matches!(c.mode, ControlMode::Indirect);
-        if needs_monitor && c.monitor.is_none() {
-            return Err(self.invalid("control.monitor", "indirect control needs a monitor"));
-        }
+        Ok(())
+    }
+
+    fn validate_stop(&self) -> Result<(), CaseError> {
         if let Some(f) = self.stop.load_fraction {
             if !(0.0..1.0).contains(&f) {
                 return Err(
@@ -936,7 +1013,7 @@ impl Case {
             if !(f > 0.0 && f <= 1.0) {
                 return Err(self.invalid("stop.crack_span", format!("must lie in (0, 1], got {f}")));
             }
-            if c.platen.is_none() {
+            if self.control.platen.is_none() {
                 return Err(self.invalid(
                     "stop.crack_span",
                     "is measured along the loading platen's axis: set control.platen",
@@ -945,6 +1022,17 @@ impl Case {
         }
         if self.stop.max_steps == 0 {
             return Err(self.invalid("stop.max_steps", "must be at least 1"));
+        }
+        Ok(())
+    }
+
+    /// `[report]`: the specimen sizes divide the strengths and the axes of the figures.
+    fn validate_report(&self) -> Result<(), CaseError> {
+        if let Some(w) = self.report.specimen_width {
+            self.positive("report.specimen_width", w)?;
+        }
+        if let Some(h) = self.report.specimen_height {
+            self.positive("report.specimen_height", h)?;
         }
         Ok(())
     }
@@ -960,4 +1048,57 @@ impl Case {
             ))
         }
     }
+}
+
+/// Why `name` is not a plain file name (one path component, not `.` or `..`, no separator), if it is not.
+pub fn plain_file_name(name: &str) -> Result<(), &'static str> {
+    if name.is_empty() {
+        return Err("is empty");
+    }
+    if name == "." || name == ".." {
+        return Err("is not a file name (`.` and `..` name folders)");
+    }
+    if name.contains(['/', '\\']) {
+        return Err("must be a plain file name: no `/` or `\\` (the outputs go to out/<name>)");
+    }
+    if name.contains('\0') || name.chars().any(char::is_control) {
+        return Err("must not contain control characters");
+    }
+    if name.len() > 200 {
+        return Err("is longer than 200 bytes");
+    }
+    Ok(())
+}
+
+/// Largest relative error of the tensile strength the yield check may leave (see [`resolvable_friction`]).
+pub const MAX_STRENGTH_ERROR: f64 = 1e-3;
+
+/// The friction coefficient must let the elastic check see a tensile overstress. On the tensile side at
+/// τ = 0 the strength function of the GBK law is `F = μ (σ − σt_e)`, and a trial state is elastic while
+/// `F ≤ tol_F = yield_tolerance · c0`; the tensile strength the law enforces is therefore
+/// `σt_e + tol_F / μ`. This is refused unless `tol_F / (μ σt_e) ≤` [`MAX_STRENGTH_ERROR`] (with the default
+/// tolerance 1e-10 and c0 = 3 σt0: φ ≥ 1.7e-5°). With φ = 1e-9° the error is 17 σt0.
+pub fn resolvable_friction(c: &CohesiveSpec) -> Result<(), String> {
+    if c.law != crate::law::spec::LawKind::Gbk {
+        return Ok(());
+    }
+    let mu = c.mu();
+    let tol_f = c
+        .yield_tolerance
+        .unwrap_or(crate::law::spec::DEFAULT_YIELD_TOLERANCE)
+        * c.c0;
+    let sigma_te = c.sigma_t0.min(c.c0 / mu);
+    let error = tol_f / (mu * sigma_te);
+    if error.is_finite() && error <= MAX_STRENGTH_ERROR {
+        return Ok(());
+    }
+    let mu_min = tol_f / (MAX_STRENGTH_ERROR * c.sigma_t0);
+    Err(format!(
+        "φ = {}° is too small to be resolved: the yield check (tolerance {tol_f:.3e} Pa) would let the tensile \
+         strength exceed σt0 by {:.3e} σt0; φ must be at least {:.3e}° (tan φ ≥ yield tolerance × c0 / \
+         ({MAX_STRENGTH_ERROR} σt0))",
+        c.phi_deg,
+        error,
+        mu_min.atan().to_degrees()
+    ))
 }

@@ -12,12 +12,66 @@ use anyhow::{bail, Context};
 
 use crate::case::Case;
 use crate::law::gbk::GbkParams;
-use crate::law::path::{read_path_csv, run_law_path, write_path_csv};
+use crate::law::path::{parse_path_csv, run_law_path, write_path_csv, PathTarget};
 use crate::law::spec::{CohesiveSpec, LawKind};
 use crate::output::plot::{line_plot, PlotSpec, Series, Style};
 
 /// The interface length (m) the command line assumes for `stiffness = { alpha = … }`: 1 mm.
 pub const DEFAULT_LENGTH: f64 = 1e-3;
+
+/// Most points one law path may have (the sum of its rows' `substeps`): the points are kept in memory for
+/// the CSV and the figure (about 200 bytes each).
+pub const MAX_POINTS: u64 = 1_000_000;
+
+/// Whether `a` and `b` are the same existing file (symlinks followed).
+fn same_file(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (std::fs::metadata(a), std::fs::metadata(b)) {
+        (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
+        _ => false,
+    }
+}
+
+/// Refuses an output CSV (or its figure beside it) that is one of the inputs: the case file or the path.
+pub fn check_output(case: &Case, path_csv: &Path, out_csv: &Path) -> anyhow::Result<()> {
+    let figure = out_csv.with_extension("png");
+    for out in [out_csv, figure.as_path()] {
+        for (input, what) in [
+            (path_csv, "the path CSV"),
+            (case.path.as_path(), "the case file"),
+        ] {
+            if same_file(out, input) {
+                bail!(
+                    "--out {}: {} would overwrite {what} {}; choose another output file",
+                    out_csv.display(),
+                    out.display(),
+                    input.display()
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Reads the path CSV (a regular file of at most [`crate::fsio::MAX_TEXT_BYTES`]) and bounds its points.
+fn read_targets(path_csv: &Path) -> anyhow::Result<Vec<PathTarget>> {
+    let text = crate::fsio::read_text_bounded(path_csv, crate::fsio::MAX_TEXT_BYTES, "a path CSV")?;
+    let targets = parse_path_csv(&text, path_csv)?;
+    let mut total: u64 = 1;
+    for t in &targets {
+        total = total.saturating_add(t.substeps as u64);
+        if total > MAX_POINTS {
+            bail!(
+                "{}:{}: the path reaches {total} points at this row (substeps {}), more than the {MAX_POINTS} \
+                 one law path may have; use fewer substeps",
+                path_csv.display(),
+                t.line,
+                t.substeps
+            );
+        }
+    }
+    Ok(targets)
+}
 
 /// What [`law_path`] reports.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -112,7 +166,8 @@ pub fn law_path(
         .resolve(spec, young, shear, length)
         .with_context(|| format!("{key}.stiffness (interface length {length:e} m)"))?;
     let p = GbkParams::new(spec, kn, ks).with_context(|| key.clone())?;
-    let targets = read_path_csv(path_csv)?;
+    check_output(case, path_csv, out_csv)?;
+    let targets = read_targets(path_csv)?;
     let points = run_law_path(&p, &targets)?;
     write_path_csv(out_csv, &points)?;
     let figure = out_csv.with_extension("png");
@@ -289,5 +344,17 @@ a = "rock"
         std::fs::write(&input, "u_n,u_x\n1,2\n").unwrap();
         let e = law_path(&c, None, 1e-3, &input, &out).unwrap_err();
         assert!(format!("{e:#}").contains("unknown column `u_x`"), "{e:#}");
+        std::fs::write(
+            &input,
+            "u_n,u_s,substeps\n1e-6,0,10\n2e-6,0,1000000000000\n",
+        )
+        .unwrap();
+        let e = law_path(&c, None, 1e-3, &input, &out).unwrap_err();
+        assert!(format!("{e:#}").contains(":3: the path reaches"), "{e:#}");
+        let e = law_path(&c, None, 1e-3, &input, &input).unwrap_err();
+        assert!(
+            format!("{e:#}").contains("would overwrite the path CSV"),
+            "{e:#}"
+        );
     }
 }

@@ -13,6 +13,7 @@ pub mod bench;
 pub mod case;
 pub mod cracks;
 pub mod element;
+pub mod fsio;
 pub mod law;
 pub mod law_path_cli;
 pub mod linsolve;

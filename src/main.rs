@@ -43,9 +43,17 @@ enum Command {
         /// No progress bar and no report.
         #[arg(long)]
         quiet: bool,
+        /// Largest estimated triangle count gmsh may be asked for (overrides `[mesh] max_triangles`).
+        #[arg(long)]
+        max_triangles: Option<u64>,
     },
     /// Validate a case without running it (reads the mesh and builds the model).
-    Check { case: PathBuf },
+    Check {
+        case: PathBuf,
+        /// Largest estimated triangle count gmsh may be asked for (overrides `[mesh] max_triangles`).
+        #[arg(long)]
+        max_triangles: Option<u64>,
+    },
     /// Build the interface-laced mesh of a .geo, .msh or case file, write DIR/mesh.vtu and print counts.
     Mesh {
         /// A .geo (meshed with gmsh), a .msh, or a case file (.toml).
@@ -63,6 +71,9 @@ enum Command {
         /// Print the counts as one JSON object.
         #[arg(long)]
         json: bool,
+        /// Largest estimated triangle count gmsh may be asked for (overrides `[mesh] max_triangles`).
+        #[arg(long)]
+        max_triangles: Option<u64>,
     },
     /// Run one point of a case's cohesive law along a prescribed jump / traction path (CSV in, CSV + PNG out).
     LawPath {
@@ -116,10 +127,36 @@ fn main() -> ExitCode {
     match dispatch(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_text(&e));
             ExitCode::FAILURE
         }
     }
+}
+
+/// The error and its causes joined by ": ", each cause printed once: a cause whose text the message so
+/// far already contains (an OS error that its wrapper quotes) is left out.
+fn error_text(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if out.contains(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
+}
+
+/// Loads a case and applies `--max-triangles`.
+fn load_case(path: &Path, max_triangles: Option<u64>) -> Result<Case> {
+    let mut c = Case::load(path)?;
+    if max_triangles.is_some() {
+        c.mesh.max_triangles = max_triangles;
+    }
+    Ok(c)
 }
 
 fn dispatch(command: Command) -> Result<()> {
@@ -130,8 +167,9 @@ fn dispatch(command: Command) -> Result<()> {
             size,
             seed,
             quiet,
+            max_triangles,
         } => {
-            let c = Case::load(&case)?;
+            let c = load_case(&case, max_triangles)?;
             let result = run::run(
                 &c,
                 &RunOptions {
@@ -149,8 +187,11 @@ fn dispatch(command: Command) -> Result<()> {
             }
             Ok(())
         }
-        Command::Check { case } => {
-            let c = Case::load(&case)?;
+        Command::Check {
+            case,
+            max_triangles,
+        } => {
+            let c = load_case(&case, max_triangles)?;
             let model = run::prepare(&c, None, None)?;
             println!(
                 "{}: ok — {} triangles, {} interfaces, {} equations, {} platens, {} monitors",
@@ -173,7 +214,8 @@ fn dispatch(command: Command) -> Result<()> {
             insert,
             out,
             json,
-        } => mesh_command(&input, size, seed, insert, &out, json),
+            max_triangles,
+        } => mesh_command(&input, size, seed, insert, &out, json, max_triangles),
         Command::LawPath {
             case,
             path,
@@ -186,6 +228,7 @@ fn dispatch(command: Command) -> Result<()> {
                 std::fs::create_dir_all(dir)
                     .with_context(|| format!("creating {}", dir.display()))?;
             }
+            czfem::law_path_cli::check_output(&c, &path, &out)?;
             let s = czfem::law_path_cli::law_path(&c, material.as_deref(), length, &path, &out)?;
             println!(
                 "material {}: k_n = {:.4e} Pa/m, k_s = {:.4e} Pa/m; {} points; peak σ = {:.4e} Pa, peak |τ| = {:.4e} Pa; \
@@ -226,7 +269,11 @@ fn dispatch(command: Command) -> Result<()> {
             Ok(())
         }
         Command::Bench { sizes, repeats } => {
-            let sizes = czfem::study::parse_sizes(&sizes)?;
+            // the size parser is the study's, whose messages name `converge`
+            let sizes = czfem::study::parse_sizes(&sizes).map_err(|e| {
+                let text = e.to_string();
+                anyhow::anyhow!("bench: {}", text.trim_start_matches("converge: "))
+            })?;
             let rows = czfem::bench::run_benchmark(&sizes, repeats)?;
             println!("{}", czfem::bench::BenchTable(rows));
             Ok(())
@@ -241,10 +288,18 @@ fn mesh_command(
     insert: Option<InsertArg>,
     out: &Path,
     json: bool,
+    max_triangles: Option<u64>,
 ) -> Result<()> {
     let ext = input.extension().and_then(|e| e.to_str()).unwrap_or("");
+    let mut limits = mesh::gmsh::GmshLimits::default();
+    if let Some(n) = max_triangles {
+        limits.max_triangles = n;
+    }
     let (raw, case_rule) = match ext {
-        "geo" => (mesh::gmsh::mesh_geo(input, size, seed)?, None),
+        "geo" => (
+            mesh::gmsh::mesh_geo_limited(input, size, seed, &limits)?,
+            None,
+        ),
         "msh" => {
             if size.is_some() || seed.is_some() {
                 bail!(
@@ -255,7 +310,7 @@ fn mesh_command(
             (mesh::msh::read_msh(input)?, None)
         }
         "toml" => {
-            let c = Case::load(input)?;
+            let c = load_case(input, max_triangles)?;
             let rule = czfem::model::insert_rule(&c.interfaces.insert);
             (run::load_mesh(&c, size, seed)?, Some(rule))
         }

@@ -50,40 +50,70 @@ pub struct RunOptions {
     pub quiet: bool,
 }
 
+/// `key`'s file must be a regular file (a symlink is followed): the error says what it is instead.
+fn input_file(case: &Case, key: &str, path: &Path, hint: &str) -> Result<(), Error> {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_file() => Ok(()),
+        Ok(m) => Err(case
+            .invalid(
+                key,
+                format!(
+                    "{} is {}, not a regular file",
+                    path.display(),
+                    crate::fsio::kind_of(&m)
+                ),
+            )
+            .into()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Err(case
+            .invalid(key, format!("{} does not exist{hint}", path.display()))
+            .into()),
+        Err(e) => Err(case
+            .invalid(
+                key,
+                format!(
+                    "{} cannot be read: {}",
+                    path.display(),
+                    crate::fsio::describe(&e)
+                ),
+            )
+            .into()),
+    }
+}
+
+/// The bounds of meshing a case's `.geo` (`[mesh] max_triangles`, `gmsh_timeout`).
+pub fn gmsh_limits(case: &Case) -> mesh::gmsh::GmshLimits {
+    let d = mesh::gmsh::GmshLimits::default();
+    mesh::gmsh::GmshLimits {
+        max_triangles: case.mesh.max_triangles.unwrap_or(d.max_triangles),
+        timeout_s: case.mesh.gmsh_timeout.unwrap_or(d.timeout_s),
+    }
+}
+
 /// The mesh of a case. `size`/`seed` (command line) override the case; a `.msh` case meshed at another size
 /// uses the `.geo` of the same name beside it.
 pub fn load_mesh(case: &Case, size: Option<f64>, seed: Option<u64>) -> Result<Mesh, Error> {
     let path = case.mesh_path();
-    if !path.exists() {
-        return Err(case
-            .invalid(
-                "mesh.file",
-                format!(
-                    "{} does not exist (the path is relative to the case file's folder)",
-                    path.display()
-                ),
-            )
-            .into());
-    }
+    input_file(
+        case,
+        "mesh.file",
+        &path,
+        " (the path is relative to the case file's folder)",
+    )?;
     let is_geo = path.extension().is_some_and(|e| e == "geo");
     let (size, seed) = (size.or(case.mesh.size), seed.or(case.mesh.seed));
+    let limits = gmsh_limits(case);
     if is_geo {
-        return Ok(mesh::gmsh::mesh_geo(&path, size, seed)?);
+        return Ok(mesh::gmsh::mesh_geo_limited(&path, size, seed, &limits)?);
     }
     if size.is_some() || seed.is_some() {
         let geo = path.with_extension("geo");
-        if !geo.exists() {
-            return Err(case
-                .invalid(
-                    "mesh.file",
-                    format!(
-                        "--size/--seed need a .geo to mesh; {} does not exist",
-                        geo.display()
-                    ),
-                )
-                .into());
-        }
-        return Ok(mesh::gmsh::mesh_geo(&geo, size, seed)?);
+        input_file(
+            case,
+            "mesh.file",
+            &geo,
+            " (--size/--seed need a .geo to mesh)",
+        )?;
+        return Ok(mesh::gmsh::mesh_geo_limited(&geo, size, seed, &limits)?);
     }
     Ok(mesh::msh::read_msh(&path)?)
 }
@@ -131,18 +161,112 @@ pub struct RunResult {
     pub model: Model,
 }
 
-/// Runs a case and writes all outputs into the output folder.
-pub fn run(case: &Case, options: &RunOptions) -> Result<RunResult, Error> {
-    let started = Instant::now();
-    let out_dir = options
+/// The output folder of a run: `--out`, else `[output] dir`, else `out/<case name>`.
+pub fn output_dir(case: &Case, options: &RunOptions) -> PathBuf {
+    options
         .out_dir
         .clone()
         .or_else(|| case.output.dir.clone())
-        .unwrap_or_else(|| PathBuf::from("out").join(case.name()));
+        .unwrap_or_else(|| PathBuf::from("out").join(case.name()))
+}
+
+/// Runs a case and writes all outputs into the output folder.
+///
+/// The folder is first cleared of the files an earlier run listed in its manifest
+/// ([`output::manifest`]). `summary.json` always ends with the true status: `completed` or
+/// `stopped: <reason>` (set-up failures, solver stops and failed writes of the results included), with the
+/// results computed up to there.
+pub fn run(case: &Case, options: &RunOptions) -> Result<RunResult, Error> {
+    let started = Instant::now();
+    let out_dir = output_dir(case, options);
     std::fs::create_dir_all(out_dir.join("steps"))
         .map_err(io_context(format!("creating {}", out_dir.display())))?;
-    let mesh = load_mesh(case, options.size, options.seed)?;
-    let model = build_model(case, lace(case, &mesh)?)?;
+    let file_err = |what: &str| {
+        let what = what.to_string();
+        move |e: crate::fsio::FileError| Error::Io {
+            context: what,
+            source: e.into_io(),
+        }
+    };
+    let mut manifest = output::manifest::Manifest::start(&out_dir).map_err(file_err(&format!(
+        "clearing the earlier run in {}",
+        out_dir.display()
+    )))?;
+    manifest
+        .claim(["summary.json"])
+        .map_err(file_err("writing the manifest"))?;
+    let summary_path = out_dir.join("summary.json");
+    let set_up = load_mesh(case, options.size, options.seed)
+        .and_then(|mesh| Ok((build_model(case, lace(case, &mesh)?)?, mesh)));
+    let (model, mesh) = match set_up {
+        Ok(x) => x,
+        Err(e) => {
+            let summary = Summary {
+                case: case.name(),
+                czfem_version: env!("CARGO_PKG_VERSION").into(),
+                status: format!("stopped: set-up failed: {e}"),
+                wall_s: started.elapsed().as_secs_f64(),
+                ..Summary::default()
+            };
+            summary
+                .write(&summary_path)
+                .map_err(io_context("writing summary.json"))?;
+            return Err(e);
+        }
+    };
+    let mut summary = initial_summary(&model);
+    summary
+        .write(&summary_path)
+        .map_err(io_context("writing summary.json"))?;
+
+    let mut writer =
+        output::run_writer::RunWriter::new(&model, case, &out_dir, options.quiet, manifest)
+            .map_err(io_context("preparing outputs"))?;
+    let settings = PathSettings {
+        control: case.control.clone(),
+        stop: case.stop.clone(),
+    };
+    let outcome = match run_path(&model, &settings, &mut writer) {
+        Ok(o) => o,
+        Err(e) => {
+            writer.finish_progress();
+            record_steps(&mut summary, writer.records());
+            summary.status = format!("stopped: {e}");
+            summary.wall_s = started.elapsed().as_secs_f64();
+            summary.peak_memory_bytes = peak_memory_bytes();
+            summary
+                .write(&summary_path)
+                .map_err(io_context("writing summary.json"))?;
+            return Err(e.into());
+        }
+    };
+    record_steps(&mut summary, &outcome.records);
+    record_outcome(&mut summary, &outcome, &writer);
+    record_strengths(&mut summary, case, &model, &mesh, &outcome);
+    let written = writer.finish(&outcome);
+    summary.main_crack_final = writer.main_crack_final();
+    if let Err(e) = &written {
+        summary.status = format!(
+            "stopped: writing the results failed: {e} (the computation: {})",
+            outcome.status
+        );
+    }
+    summary.wall_s = started.elapsed().as_secs_f64();
+    summary.peak_memory_bytes = peak_memory_bytes();
+    summary
+        .write(&summary_path)
+        .map_err(io_context("writing summary.json"))?;
+    written.map_err(io_context("writing results"))?;
+    Ok(RunResult {
+        summary,
+        outcome,
+        out_dir,
+        model,
+    })
+}
+
+/// The summary of a run that has not started stepping.
+fn initial_summary(model: &Model) -> Summary {
     let mut summary = Summary {
         case: model.name.clone(),
         czfem_version: env!("CARGO_PKG_VERSION").into(),
@@ -160,64 +284,29 @@ pub fn run(case: &Case, options: &RunOptions) -> Result<RunResult, Error> {
         summary.predicted_stiffness_fraction_min = Some(s.predicted_stiffness_fraction_min);
         summary.predicted_stiffness_fraction_max = Some(s.predicted_stiffness_fraction_max);
     }
-    let summary_path = out_dir.join("summary.json");
     summary
-        .write(&summary_path)
-        .map_err(io_context("writing summary.json"))?;
+}
 
-    let mut writer = output::run_writer::RunWriter::new(&model, case, &out_dir, options.quiet)
-        .map_err(io_context("preparing outputs"))?;
-    let settings = PathSettings {
-        control: case.control.clone(),
-        stop: case.stop.clone(),
+/// The values of the summary that the step records give (all of them, or those so far when the path
+/// stopped with an error): steps, peak, energies, crack counts at the end.
+fn record_steps(summary: &mut Summary, records: &[StepRecord]) {
+    let Some(last) = records.last() else {
+        return;
     };
-    let outcome = run_path(&model, &settings, &mut writer);
-    let outcome = match outcome {
-        Ok(o) => o,
-        Err(e) => {
-            summary.status = format!("stopped: {e}");
-            summary.wall_s = started.elapsed().as_secs_f64();
-            summary
-                .write(&summary_path)
-                .map_err(io_context("writing summary.json"))?;
-            writer.finish_progress();
-            return Err(e.into());
-        }
-    };
-    writer
-        .finish(&outcome)
-        .map_err(io_context("writing results"))?;
-
-    // Summary.
-    let records = &outcome.records;
-    let last = records
-        .last()
-        .cloned()
-        .unwrap_or_else(|| records_fallback(&model));
-    let peak = records
-        .get(outcome.peak_step)
-        .cloned()
-        .unwrap_or_else(|| last.clone());
-    summary.status = outcome.status.clone();
+    let (peak_step, peak) = records
+        .iter()
+        .enumerate()
+        .fold((0, &records[0]), |(k, p), (i, r)| {
+            if r.load_n > p.load_n {
+                (i, r)
+            } else {
+                (k, p)
+            }
+        });
     summary.steps = records.len().saturating_sub(1);
-    summary.newton_iterations = outcome.newton_iterations;
-    summary.cutbacks = outcome.cutbacks;
-    summary.accuracy_rejections = outcome.accuracy_rejections;
-    summary.loosely_converged_steps = outcome.loose_steps;
-    summary.held_elastic_steps = outcome.held_steps;
-    summary.held_elastic_points = outcome.held_points;
-    summary.rescue_steps = outcome.rescue_steps.clone();
-    summary.relaxation_steps = outcome.relaxation_steps.clone();
     summary.relaxation_dissipated_J = last.relaxation_j;
-    summary.nonzeros = writer.nonzeros;
-    summary.factorisations = writer.factorisations;
-    summary.lu_fallbacks = writer.lu_fallbacks;
-    summary.lu_refinements = writer.lu_refinements;
-    summary.frozen_secant_points = writer.frozen_secant_points;
-    summary.assembly_s = writer.assembly_s;
-    summary.factorisation_s = writer.factorisation_s;
     summary.peak_load_N = peak.load_n;
-    summary.peak_step = outcome.peak_step;
+    summary.peak_step = peak_step;
     summary.dissipated_J = last.dissipated_j;
     summary.external_work_J = last.external_work_j;
     summary.stored_J = last.stored_j;
@@ -227,13 +316,44 @@ pub fn run(case: &Case, options: &RunOptions) -> Result<RunResult, Error> {
         .skip(1)
         .map(|r| r.energy_imbalance_rel.abs())
         .fold(0.0, f64::max);
-    summary.cracked_tension_at_peak = outcome.counts_at_peak.0;
-    summary.cracked_shear_at_peak = outcome.counts_at_peak.1;
-    summary.softening_at_peak = outcome.counts_at_peak.2;
     summary.cracked_tension_final = last.cracked_tension;
     summary.cracked_shear_final = last.cracked_shear;
     summary.softening_final = last.softening_interfaces;
-    summary.main_crack_final = writer.main_crack_final();
+}
+
+/// The values of the summary that the path's outcome and the solver statistics give.
+fn record_outcome(
+    summary: &mut Summary,
+    outcome: &PathOutcome,
+    writer: &output::run_writer::RunWriter<'_>,
+) {
+    let records = &outcome.records;
+    let last = records.last().cloned().unwrap_or_else(records_fallback);
+    let peak = records
+        .get(outcome.peak_step)
+        .cloned()
+        .unwrap_or_else(|| last.clone());
+    summary.status = outcome.status.clone();
+    summary.newton_iterations = outcome.newton_iterations;
+    summary.cutbacks = outcome.cutbacks;
+    summary.accuracy_rejections = outcome.accuracy_rejections;
+    summary.loosely_converged_steps = outcome.loose_steps;
+    summary.held_elastic_steps = outcome.held_steps;
+    summary.held_elastic_points = outcome.held_points;
+    summary.rescue_steps = outcome.rescue_steps.clone();
+    summary.relaxation_steps = outcome.relaxation_steps.clone();
+    summary.nonzeros = writer.nonzeros;
+    summary.factorisations = writer.factorisations;
+    summary.lu_fallbacks = writer.lu_fallbacks;
+    summary.lu_refinements = writer.lu_refinements;
+    summary.frozen_secant_points = writer.frozen_secant_points;
+    summary.assembly_s = writer.assembly_s;
+    summary.factorisation_s = writer.factorisation_s;
+    summary.peak_load_N = peak.load_n;
+    summary.peak_step = outcome.peak_step;
+    summary.cracked_tension_at_peak = outcome.counts_at_peak.0;
+    summary.cracked_shear_at_peak = outcome.counts_at_peak.1;
+    summary.softening_at_peak = outcome.counts_at_peak.2;
     summary.first_softening = outcome.first_softening.clone();
     summary.first_full_crack = outcome.first_full_crack.clone();
     summary.mode_switches = outcome
@@ -241,19 +361,28 @@ pub fn run(case: &Case, options: &RunOptions) -> Result<RunResult, Error> {
         .iter()
         .map(|(s, a, b)| (*s, (*a).to_string(), (*b).to_string()))
         .collect();
-    // Initial stiffness and case-specific strengths.
+}
+
+/// Initial stiffness and the case-specific strengths (`[report] test`).
+fn record_strengths(
+    summary: &mut Summary,
+    case: &Case,
+    model: &Model,
+    mesh: &Mesh,
+    outcome: &PathOutcome,
+) {
     if let (Some(rate), Some(p)) = (outcome.initial_platen_rate, model.load_platen) {
         let force = model.platens[p].force.abs();
         if rate != 0.0 {
             summary.initial_stiffness_N_per_m = Some(force / rate.abs());
         }
         if !model.mesh.interfaces.is_empty() {
-            if let Ok(Some(r0)) = continuum_platen_rate(case, &mesh) {
+            if let Ok(Some(r0)) = continuum_platen_rate(case, mesh) {
                 summary.stiffness_ratio_to_continuum = Some(r0.abs() / rate.abs());
             }
         }
     }
-    let (width, height) = specimen_size(case, &model);
+    let (width, height) = specimen_size(case, model);
     let thickness = model.thickness;
     let young = model.materials.first().map_or(0.0, |m| m.1.young);
     match case.report.test {
@@ -270,21 +399,9 @@ pub fn run(case: &Case, options: &RunOptions) -> Result<RunResult, Error> {
         }
         TestKind::None => {}
     }
-    summary.wall_s = started.elapsed().as_secs_f64();
-    summary.peak_memory_bytes = peak_memory_bytes();
-    summary
-        .write(&summary_path)
-        .map_err(io_context("writing summary.json"))?;
-    Ok(RunResult {
-        summary,
-        outcome,
-        out_dir,
-        model,
-    })
 }
 
-fn records_fallback(model: &Model) -> StepRecord {
-    let _ = model;
+fn records_fallback() -> StepRecord {
     StepRecord {
         step: 0,
         lambda: 0.0,

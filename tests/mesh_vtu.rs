@@ -382,6 +382,7 @@ fn pvd_lists_steps_in_order() {
         write_mesh_vtu(&dir.path().join(&name), &mesh).unwrap();
         pvd.add(step as f64 * 0.5, &name).unwrap();
     }
+    pvd.write().unwrap();
     let text = std::fs::read_to_string(dir.path().join("result.pvd")).unwrap();
     let files: Vec<&str> = text
         .lines()

@@ -16,7 +16,6 @@
 //! Output CSV columns: `step,u_n,u_s,sigma,tau,kappa,damage,u_pn,u_ps,u_fc,D,dissipated,stored,regime`,
 //! one row per converged substep, step 0 being the virgin state.
 
-use std::io::Write;
 use std::path::Path;
 
 use nalgebra::{Matrix2, Vector2};
@@ -471,25 +470,15 @@ fn solve_substep(
     ))
 }
 
-/// Write the points as CSV atomically (temporary file in the same directory, then rename).
+/// Write the points as CSV atomically ([`crate::fsio::write_atomic`]: temporary file beside the target,
+/// renamed over it when complete; regular files only).
 pub fn write_path_csv(path: impl AsRef<Path>, points: &[PathPoint]) -> Result<(), LawError> {
     let path = path.as_ref();
-    let io = |source: std::io::Error| LawError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => std::path::PathBuf::from("."),
-    };
-    let mut tmp = tempfile::NamedTempFile::new_in(&dir).map_err(io)?;
-    {
-        let mut w = std::io::BufWriter::new(tmp.as_file_mut());
+    crate::fsio::write_atomic(path, |w| {
         writeln!(
             w,
             "step,u_n,u_s,sigma,tau,kappa,damage,u_pn,u_ps,u_fc,D,dissipated,stored,regime"
-        )
-        .map_err(io)?;
+        )?;
         for pt in points {
             let s = &pt.state;
             writeln!(
@@ -509,13 +498,14 @@ pub fn write_path_csv(path: impl AsRef<Path>, points: &[PathPoint]) -> Result<()
                 pt.dissipated,
                 pt.stored,
                 pt.regime.name()
-            )
-            .map_err(io)?;
+            )?;
         }
-        w.flush().map_err(io)?;
-    }
-    tmp.persist(path).map_err(|e| io(e.error))?;
-    Ok(())
+        Ok(())
+    })
+    .map_err(|e| LawError::Io {
+        path: path.to_path_buf(),
+        source: e.into_io(),
+    })
 }
 
 #[cfg(test)]

@@ -22,12 +22,13 @@ use std::borrow::Cow;
 use std::collections::HashMap;
 use std::path::Path;
 
-/// Reads a Gmsh MSH 4.1 or 2.2 ASCII file.
+/// Reads a Gmsh MSH 4.1 or 2.2 ASCII file: a regular file of at most [`crate::fsio::MAX_MESH_BYTES`].
 pub fn read_msh(path: &Path) -> Result<Mesh, MeshError> {
-    let bytes = std::fs::read(path).map_err(|source| MeshError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = crate::fsio::read_bounded(path, crate::fsio::MAX_MESH_BYTES, "a mesh file")
+        .map_err(|e| MeshError::Io {
+            path: path.to_path_buf(),
+            source: e.into_io(),
+        })?;
     // A binary file is not UTF-8; its header still is, so the version/binary check reports it properly.
     let text: Cow<'_, str> = String::from_utf8_lossy(&bytes);
     parse_msh(&text, &path.display().to_string())

@@ -2,6 +2,7 @@
 
 pub mod atomic;
 pub mod csv;
+pub mod manifest;
 pub mod plot;
 pub mod pvd;
 pub mod report;

@@ -2,9 +2,9 @@
 //! crack patterns.
 //!
 //! Every function validates its input first (empty or non-finite data, bad ranges, non-positive values on a
-//! logarithmic axis give a [`PlotError`], never a panic), widens zero-width ranges, and writes atomically: it
-//! draws into a hidden temporary file in the target directory (`.NAME.XXXXXX.png`) and renames it over
-//! `path` only when the image is complete. Target files must end in `.png`.
+//! logarithmic axis give a [`PlotError`], never a panic), widens zero-width ranges, and writes atomically
+//! through [`crate::fsio::write_atomic_via`]: it draws into a hidden temporary file in the target directory
+//! and renames it over `path` only when the image is complete. Target files must end in `.png`.
 //!
 //! Defaults: white background, DejaVu Sans (fontconfig "sans-serif"), 1200 × 800 px, fonts scaled with the
 //! image, light grid, framed plotting area, colours from [`PALETTE`].
@@ -103,13 +103,9 @@ pub enum PlotError {
     /// The target is not a `.png` file name.
     #[error("plot {path:?}: the file name must end in .png")]
     NotPng { path: PathBuf },
-    /// Creating, writing or renaming the file failed.
-    #[error("plot {path:?}: {action}: {source}")]
-    Io {
-        path: PathBuf,
-        action: &'static str,
-        source: std::io::Error,
-    },
+    /// Creating, writing or renaming the file failed, or the target is not a regular file.
+    #[error("plot: {0}")]
+    Io(crate::fsio::FileError),
     /// plotters reported an error (e.g. no usable font) or failed internally.
     #[error("plot {path:?}: drawing failed: {message}")]
     Draw { path: PathBuf, message: String },
@@ -964,45 +960,25 @@ fn de<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
 
-/// Creates the file atomically: plotters draws into a hidden temporary PNG in the target directory, which is
-/// renamed over `path` once complete. A panic inside plotters is caught and reported as [`PlotError::Draw`].
+/// Creates the file atomically ([`crate::fsio::write_atomic_via`]): plotters draws into the temporary file
+/// beside the target, which is renamed over `path` once complete. A panic inside plotters is caught and
+/// reported as [`PlotError::Draw`].
 fn write_png<F>(path: &Path, size: (u32, u32), draw: F) -> Result<(), PlotError>
 where
     F: FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> DrawResult,
 {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let prefix = format!(".{name}.");
-    let mut builder = tempfile::Builder::new();
-    builder.prefix(&prefix).suffix(".png");
-    // A figure is an ordinary file (rw-r--r-- less the umask), not tempfile's private 0600.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        builder.permissions(std::fs::Permissions::from_mode(0o644));
-    }
-    let tmp = builder.tempfile_in(&dir).map_err(|source| PlotError::Io {
-        path: path.to_path_buf(),
-        action: "cannot create a temporary file in the target directory",
-        source,
-    })?;
-    let drawn = catch_unwind(AssertUnwindSafe(|| {
-        let root = BitMapBackend::new(tmp.path(), size).into_drawing_area();
-        root.fill(&WHITE).map_err(de)?;
-        draw(&root)?;
-        root.present().map_err(de)
-    }));
-    let message = match drawn {
-        Ok(Ok(())) => None,
-        Ok(Err(message)) => Some(message),
-        Err(panic) => Some(
-            panic
+    let mut failure: Option<String> = None;
+    let written = crate::fsio::write_atomic_via(path, |tmp| {
+        let drawn = catch_unwind(AssertUnwindSafe(|| {
+            let root = BitMapBackend::new(tmp, size).into_drawing_area();
+            root.fill(&WHITE).map_err(de)?;
+            draw(&root)?;
+            root.present().map_err(de)
+        }));
+        let message = match drawn {
+            Ok(Ok(())) => return Ok(()),
+            Ok(Err(message)) => message,
+            Err(panic) => panic
                 .downcast_ref::<&str>()
                 .map(|s| s.to_string())
                 .or_else(|| panic.downcast_ref::<String>().cloned())
@@ -1010,20 +986,18 @@ where
                     || "plotters panicked".to_string(),
                     |m| format!("plotters panicked: {m}"),
                 ),
-        ),
-    };
-    if let Some(message) = message {
-        return Err(PlotError::Draw {
+        };
+        failure = Some(message.clone());
+        Err(std::io::Error::other(message))
+    });
+    match (written, failure) {
+        (Ok(()), _) => Ok(()),
+        (Err(_), Some(message)) => Err(PlotError::Draw {
             path: path.to_path_buf(),
             message,
-        });
+        }),
+        (Err(e), None) => Err(PlotError::Io(e)),
     }
-    tmp.persist(path).map_err(|e| PlotError::Io {
-        path: path.to_path_buf(),
-        action: "cannot rename the temporary file onto the target",
-        source: e.error,
-    })?;
-    Ok(())
 }
 
 fn style_mesh<'a, 'b, 'c, X, Y, DB>(

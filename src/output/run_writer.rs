@@ -15,8 +15,9 @@ use crate::cracks::{interface_damage, interface_mode, loading_axis, main_crack, 
 use crate::law::gbk::GbkState;
 use crate::model::Model;
 use crate::output::csv::write_path_csv;
+use crate::output::manifest::Manifest;
 use crate::output::plot::{self, CrackKind, CrackPatternSpec, PlotSpec, Series, Style};
-use crate::output::pvd::{step_file_name, PvdWriter};
+use crate::output::pvd::{step_file_name, Checkpoints, PvdWriter};
 use crate::output::vtu::{
     interface_quads, write_vtu_with_fields, CellArray, Encoding, FieldArray, PointArray, Values,
     VtuGrid,
@@ -70,6 +71,10 @@ pub struct RunWriter<'m> {
     peak_load: f64,
     outline: Vec<[(f64, f64); 2]>,
     specimen: (f64, f64),
+    manifest: Manifest,
+    pvd: PvdWriter,
+    pvd_due: Checkpoints,
+    csv_due: Checkpoints,
     /// Solver statistics copied at every step.
     pub nonzeros: usize,
     pub factorisations: usize,
@@ -81,9 +86,19 @@ pub struct RunWriter<'m> {
 }
 
 impl<'m> RunWriter<'m> {
-    /// Prepares the output folder (it must exist) for `model`.
-    pub fn new(model: &'m Model, case: &Case, out_dir: &Path, quiet: bool) -> io::Result<Self> {
+    /// Prepares the output folder (it must exist) for `model`; every file written is claimed in `manifest`
+    /// first.
+    pub fn new(
+        model: &'m Model,
+        case: &Case,
+        out_dir: &Path,
+        quiet: bool,
+        mut manifest: Manifest,
+    ) -> io::Result<Self> {
         std::fs::create_dir_all(out_dir.join("steps"))?;
+        manifest
+            .claim(["path.csv", "result.pvd"].into_iter().chain(FIGURES))
+            .map_err(io::Error::other)?;
         let progress = if quiet {
             ProgressBar::hidden()
         } else {
@@ -117,6 +132,10 @@ impl<'m> RunWriter<'m> {
             peak_load: f64::NEG_INFINITY,
             outline: boundary_outline(model),
             specimen: crate::run::specimen_size(case, model),
+            manifest,
+            pvd: PvdWriter::new(&out_dir.join("result.pvd")),
+            pvd_due: Checkpoints::new(1),
+            csv_due: Checkpoints::new(10),
             nonzeros: 0,
             factorisations: 0,
             lu_fallbacks: 0,
@@ -154,6 +173,15 @@ impl<'m> RunWriter<'m> {
         if self.written.iter().any(|(k, _)| *k == step) {
             return Ok(());
         }
+        // the step files the run will write next (every vtu_every-th), claimed in one block
+        let every = self.vtu_every;
+        let next = (1..)
+            .map(move |i| step - step % every.max(1) + i * every)
+            .take_while(move |_| every > 0)
+            .map(step_file_name);
+        self.manifest
+            .claim_block(&name, next)
+            .map_err(io::Error::other)?;
         let model = self.model;
         let n_if = model.mesh.interfaces.len();
         let mean = |f: &dyn Fn(&crate::assembly::PointResult) -> f64| -> Vec<f64> {
@@ -244,13 +272,18 @@ impl<'m> RunWriter<'m> {
             self.encoding,
         )
         .map_err(to_io)?;
+        self.pvd.add(step as f64, &name).map_err(to_io)?;
         self.written.push((step, name));
         self.written.sort();
-        let mut pvd = PvdWriter::new(&self.out_dir.join("result.pvd"));
-        for (k, file) in &self.written {
-            pvd.add(*k as f64, file).map_err(to_io)?;
+        if self.pvd_due.due(self.written.len()) {
+            self.pvd.write().map_err(to_io)?;
         }
         Ok(())
+    }
+
+    /// The steps recorded so far (all of them once the path has ended).
+    pub fn records(&self) -> &[StepRecord] {
+        &self.records
     }
 
     /// Stops the progress display (on errors).
@@ -258,22 +291,40 @@ impl<'m> RunWriter<'m> {
         self.progress.finish_and_clear();
     }
 
-    /// Writes the remaining VTU files (peak, last), `path.csv` and the figures.
+    /// Writes `path.csv`, the remaining VTU files (peak, last), the PVD and the figures. Every one is tried
+    /// even if an earlier one fails; the first failure is returned.
     pub fn finish(&mut self, outcome: &PathOutcome) -> io::Result<()> {
         self.progress.finish_and_clear();
-        if let Some(p) = self.peak.take() {
-            self.write_step(&p)?;
-            self.peak = Some(p);
+        let mut first_error =
+            write_path_csv(&self.out_dir.join("path.csv"), &outcome.records).err();
+        for which in [true, false] {
+            let snap = if which {
+                self.peak.take()
+            } else {
+                self.last.take()
+            };
+            if let Some(s) = snap {
+                if let Err(e) = self.write_step(&s) {
+                    first_error.get_or_insert(e);
+                }
+                *(if which {
+                    &mut self.peak
+                } else {
+                    &mut self.last
+                }) = Some(s);
+            }
         }
-        if let Some(l) = self.last.take() {
-            self.write_step(&l)?;
-            self.last = Some(l);
+        if !self.written.is_empty() {
+            if let Err(e) = self.pvd.write() {
+                first_error.get_or_insert(to_io(e));
+            }
         }
-        write_path_csv(&self.out_dir.join("path.csv"), &outcome.records)?;
         if self.figures {
-            self.draw_figures(outcome).map_err(to_io)?;
+            if let Err(e) = self.draw_figures(outcome) {
+                first_error.get_or_insert(to_io(e));
+            }
         }
-        Ok(())
+        first_error.map_or(Ok(()), Err)
     }
 
     /// The main crack of the last step written ([`crate::cracks::main_crack`] along the loading platen's
@@ -475,7 +526,7 @@ impl Observer for RunWriter<'_> {
             self.peak = Some(self.snapshot(view));
         }
         self.last = Some(snap);
-        if rec.step % 10 == 0 {
+        if self.csv_due.due(self.records.len()) {
             write_path_csv(&self.out_dir.join("path.csv"), &self.records)?;
         }
         Ok(())
@@ -492,6 +543,16 @@ impl Observer for RunWriter<'_> {
         }
     }
 }
+
+/// The figures a run may write (claimed in the manifest before any is drawn).
+pub const FIGURES: [&str; 6] = [
+    "load_displacement.png",
+    "load_monitor.png",
+    "energy.png",
+    "stress_strain.png",
+    "cracks_peak.png",
+    "cracks_final.png",
+];
 
 /// Boundary segments of the original mesh (edges used by one triangle), for figures.
 pub fn boundary_outline(model: &Model) -> Vec<[(f64, f64); 2]> {

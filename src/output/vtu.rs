@@ -327,12 +327,21 @@ pub fn write_vtu_with_fields(
     cell_data: &[CellArray],
     encoding: Encoding,
 ) -> Result<(), OutputError> {
-    let np = grid.points.len();
-    let (nt, nq) = (grid.triangles.len(), grid.quads.len());
-    let invalid = |message: String| OutputError::Invalid {
-        path: path.to_path_buf(),
-        message,
+    check_cells(path, grid)?;
+    let doc = Document {
+        points: grid.points.len(),
+        cells: grid.triangles.len() + grid.quads.len(),
+        field: field_arrays(path, field_data)?,
+        point: point_arrays(path, grid.points.len(), point_data)?,
+        cell: cell_arrays(path, grid, cell_data)?,
+        geometry: geometry_arrays(grid),
     };
+    write_atomic(path, move |w| doc.write(w, encoding))
+}
+
+/// Every cell refers to an existing point.
+fn check_cells(path: &Path, grid: &VtuGrid<'_>) -> Result<(), OutputError> {
+    let np = grid.points.len();
     let check_index = |block: &'static str, cell: usize, nodes: &[usize]| match nodes
         .iter()
         .find(|&&i| i >= np)
@@ -352,28 +361,52 @@ pub fn write_vtu_with_fields(
     for (c, q) in grid.quads.iter().enumerate() {
         check_index("quad", c, q)?;
     }
-    let check_len = |array: &str, block: &'static str, expected: usize, found: usize| {
-        if expected == found {
-            Ok(())
-        } else {
-            Err(OutputError::ArrayLength {
-                path: path.to_path_buf(),
-                array: array.to_string(),
-                block,
-                expected,
-                found,
-            })
-        }
-    };
+    Ok(())
+}
 
-    let mut field_arrays = Vec::with_capacity(field_data.len());
+fn invalid(path: &Path, message: String) -> OutputError {
+    OutputError::Invalid {
+        path: path.to_path_buf(),
+        message,
+    }
+}
+
+/// `found` values where `expected` are needed is an error naming the array and its block.
+fn check_len(
+    path: &Path,
+    array: &str,
+    block: &'static str,
+    expected: usize,
+    found: usize,
+) -> Result<(), OutputError> {
+    if expected == found {
+        Ok(())
+    } else {
+        Err(OutputError::ArrayLength {
+            path: path.to_path_buf(),
+            array: array.to_string(),
+            block,
+            expected,
+            found,
+        })
+    }
+}
+
+fn field_arrays<'a>(
+    path: &Path,
+    field_data: &'a [FieldArray],
+) -> Result<Vec<Array<'a>>, OutputError> {
+    let mut arrays = Vec::with_capacity(field_data.len());
     for a in field_data {
         let n = a.values.len();
         if n == 0 {
-            return Err(invalid(format!("field array \"{}\" has no values", a.name)));
+            return Err(invalid(
+                path,
+                format!("field array \"{}\" has no values", a.name),
+            ));
         }
         let (vtk_type, size) = value_type(a.values.is_int());
-        field_arrays.push(Array {
+        arrays.push(Array {
             name: Some(a.name.clone()),
             vtk_type,
             size,
@@ -383,18 +416,25 @@ pub fn write_vtu_with_fields(
             values: padded(&a.values, 1),
         });
     }
+    Ok(arrays)
+}
 
-    let mut point_arrays = Vec::with_capacity(point_data.len());
+fn point_arrays<'a>(
+    path: &Path,
+    np: usize,
+    point_data: &'a [PointArray],
+) -> Result<Vec<Array<'a>>, OutputError> {
+    let mut arrays = Vec::with_capacity(point_data.len());
     for a in point_data {
         if a.components == 0 {
-            return Err(invalid(format!(
-                "point array \"{}\" has 0 components",
-                a.name
-            )));
+            return Err(invalid(
+                path,
+                format!("point array \"{}\" has 0 components", a.name),
+            ));
         }
-        check_len(&a.name, "points", np * a.components, a.values.len())?;
+        check_len(path, &a.name, "points", np * a.components, a.values.len())?;
         let (vtk_type, size) = value_type(a.values.is_int());
-        point_arrays.push(Array {
+        arrays.push(Array {
             name: Some(a.name.clone()),
             vtk_type,
             size,
@@ -404,33 +444,44 @@ pub fn write_vtu_with_fields(
             values: padded(&a.values, a.components),
         });
     }
+    Ok(arrays)
+}
 
-    let mut cell_arrays = Vec::with_capacity(cell_data.len());
+fn cell_arrays<'a>(
+    path: &Path,
+    grid: &VtuGrid<'_>,
+    cell_data: &'a [CellArray],
+) -> Result<Vec<Array<'a>>, OutputError> {
+    let (nt, nq) = (grid.triangles.len(), grid.quads.len());
+    let mut arrays = Vec::with_capacity(cell_data.len());
     for a in cell_data {
         let c = a.components;
         if c == 0 {
-            return Err(invalid(format!(
-                "cell array \"{}\" has 0 components",
-                a.name
-            )));
+            return Err(invalid(
+                path,
+                format!("cell array \"{}\" has 0 components", a.name),
+            ));
         }
         let int = match (&a.triangles, &a.quads) {
             (None, None) => {
-                return Err(invalid(format!("cell array \"{}\" has no values", a.name)))
+                return Err(invalid(
+                    path,
+                    format!("cell array \"{}\" has no values", a.name),
+                ))
             }
             (Some(t), Some(q)) if t.is_int() != q.is_int() => {
-                return Err(invalid(format!(
-                    "cell array \"{}\" mixes Float64 and Int32 blocks",
-                    a.name
-                )))
+                return Err(invalid(
+                    path,
+                    format!("cell array \"{}\" mixes Float64 and Int32 blocks", a.name),
+                ))
             }
             (Some(v), _) | (None, Some(v)) => v.is_int(),
         };
         if let Some(t) = &a.triangles {
-            check_len(&a.name, "triangles", nt * c, t.len())?;
+            check_len(path, &a.name, "triangles", nt * c, t.len())?;
         }
         if let Some(q) = &a.quads {
-            check_len(&a.name, "quads", nq * c, q.len())?;
+            check_len(path, &a.name, "quads", nq * c, q.len())?;
         }
         let wc = written_components(c);
         let fill = |n: usize| -> Box<dyn Iterator<Item = Scalar>> {
@@ -447,7 +498,7 @@ pub fn write_vtu_with_fields(
             .map_or_else(|| fill(nt), |v| padded(v, c));
         let quad = a.quads.as_ref().map_or_else(|| fill(nq), |v| padded(v, c));
         let (vtk_type, size) = value_type(int);
-        cell_arrays.push(Array {
+        arrays.push(Array {
             name: Some(a.name.clone()),
             vtk_type,
             size,
@@ -457,7 +508,12 @@ pub fn write_vtu_with_fields(
             values: Box::new(tri.chain(quad)),
         });
     }
+    Ok(arrays)
+}
 
+/// The points and the three arrays of the cells: connectivity, offsets, types.
+fn geometry_arrays<'a>(grid: &VtuGrid<'a>) -> [Array<'a>; 4] {
+    let (np, nt, nq) = (grid.points.len(), grid.triangles.len(), grid.quads.len());
     let points = Array {
         name: None,
         vtk_type: "Float64",
@@ -512,21 +568,36 @@ pub fn write_vtu_with_fields(
                 .chain(std::iter::repeat_n(Scalar::U8(VTK_QUAD), nq)),
         ),
     };
+    [points, connectivity, offsets, types]
+}
 
-    // The appended block holds the arrays in reverse document order (the last declared array at offset 0).
-    // Readers go by the offsets, so the order is free; this one is what meshio (5.3) needs: it re-encodes
-    // raw data array by array and looks up each array by its offset among the offsets it has already
-    // rewritten, which in document order would take a rewritten offset for a later raw one and swap values.
-    let appended_bytes: usize = field_arrays
-        .iter()
-        .chain(&point_arrays)
-        .chain(&cell_arrays)
-        .chain([&points, &connectivity, &offsets, &types])
-        .map(Array::appended_bytes)
-        .sum();
-    write_atomic(path, move |w| {
-        let mut appended: Vec<Array<'_>> = Vec::new();
-        let mut end = appended_bytes;
+/// The checked arrays of one VTU file, in document order.
+struct Document<'a> {
+    points: usize,
+    cells: usize,
+    field: Vec<Array<'a>>,
+    point: Vec<Array<'a>>,
+    cell: Vec<Array<'a>>,
+    /// Points, connectivity, offsets, types.
+    geometry: [Array<'a>; 4],
+}
+
+impl<'a> Document<'a> {
+    fn write(self, w: &mut dyn Write, encoding: Encoding) -> io::Result<()> {
+        // The appended block holds the arrays in reverse document order (the last declared array at offset
+        // 0). Readers go by the offsets, so the order is free; this one is what meshio (5.3) needs: it
+        // re-encodes raw data array by array and looks up each array by its offset among the offsets it has
+        // already rewritten, which in document order would take a rewritten offset for a later raw one and
+        // swap values.
+        let mut end: usize = self
+            .field
+            .iter()
+            .chain(&self.point)
+            .chain(&self.cell)
+            .chain(&self.geometry)
+            .map(Array::appended_bytes)
+            .sum();
+        let mut appended: Vec<Array<'a>> = Vec::new();
         let mut emit = |w: &mut dyn Write, a, indent| {
             emit_array(w, a, indent, encoding, &mut end, &mut appended)
         };
@@ -536,28 +607,29 @@ pub fn write_vtu_with_fields(
             "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">"
         )?;
         writeln!(w, "  <UnstructuredGrid>")?;
-        if !field_arrays.is_empty() {
+        if !self.field.is_empty() {
             writeln!(w, "    <FieldData>")?;
-            for a in field_arrays {
+            for a in self.field {
                 emit(w, a, "      ")?;
             }
             writeln!(w, "    </FieldData>")?;
         }
         writeln!(
             w,
-            "    <Piece NumberOfPoints=\"{np}\" NumberOfCells=\"{}\">",
-            nt + nq
+            "    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">",
+            self.points, self.cells
         )?;
         writeln!(w, "      <PointData>")?;
-        for a in point_arrays {
+        for a in self.point {
             emit(w, a, "        ")?;
         }
         writeln!(w, "      </PointData>")?;
         writeln!(w, "      <CellData>")?;
-        for a in cell_arrays {
+        for a in self.cell {
             emit(w, a, "        ")?;
         }
         writeln!(w, "      </CellData>")?;
+        let [points, connectivity, offsets, types] = self.geometry;
         writeln!(w, "      <Points>")?;
         emit(w, points, "        ")?;
         writeln!(w, "      </Points>")?;
@@ -578,7 +650,7 @@ pub fn write_vtu_with_fields(
         }
         writeln!(w, "</VTKFile>")?;
         Ok(())
-    })
+    }
 }
 
 /// Writes the `<DataArray>` element of `a`; for the appended encoding only the element, with its offset,
