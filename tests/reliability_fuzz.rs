@@ -8,7 +8,8 @@
 use czfem::case::Case;
 use czfem::run::{run, RunOptions};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestRunner};
+use proptest::strategy::ValueTree;
+use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use std::path::{Path, PathBuf};
 
 /// Steps a mutated run may take (the shipped cases need at most 703).
@@ -100,9 +101,10 @@ fn check(path: &Path, leaf_path: &[String], new: &toml::Value) -> Result<(), Str
     *leaf(&mut doc, leaf_path) = new.clone();
     let mutated = toml::to_string(&doc).unwrap();
     let what = format!(
-        "{} with {} = {new}",
+        "{} with {} = {}",
         path.file_name().unwrap().to_string_lossy(),
-        leaf_path.join(".")
+        leaf_path.join("."),
+        shown(new)
     );
     let mut case = match Case::parse(&mutated, path) {
         Ok(c) => c,
@@ -163,6 +165,23 @@ fn check(path: &Path, leaf_path: &[String], new: &toml::Value) -> Result<(), Str
     }
 }
 
+/// A number as the report shows it.
+fn shown(v: &toml::Value) -> String {
+    match v {
+        toml::Value::Float(f) => format!("{f:e}"),
+        other => other.to_string(),
+    }
+}
+
+/// Mutated cases per run; `CZFEM_FUZZ_CASES=N` runs more (the draws are deterministic, so a run of N
+/// includes the cases of every smaller run).
+fn case_count() -> usize {
+    std::env::var("CZFEM_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(64)
+}
+
 #[test]
 fn mutated_verification_cases_fail_cleanly_or_complete_correctly() {
     let files = cases();
@@ -176,27 +195,27 @@ fn mutated_verification_cases_fail_cleanly_or_complete_correctly() {
             out
         })
         .collect();
-    let mut runner = TestRunner::new(Config {
-        cases: 48,
-        failure_persistence: None,
-        ..Config::default()
-    });
+    let mut runner = TestRunner::new_with_rng(
+        Config::default(),
+        TestRng::deterministic_rng(RngAlgorithm::ChaCha),
+    );
     let strategy = (0..files.len(), any::<prop::sample::Index>(), 0usize..30);
-    let failures = std::cell::RefCell::new(Vec::new());
-    let result = runner.run(&strategy, |(f, leaf_index, choice)| {
+    // every draw is checked and every violation listed (no shrinking: the draws are single values)
+    let mut failures = std::collections::BTreeSet::new();
+    for _ in 0..case_count() {
+        let (f, leaf_index, choice) = strategy.new_tree(&mut runner).unwrap().current();
         let path_in_doc = &leaves[f][leaf_index.index(leaves[f].len())];
         let text = std::fs::read_to_string(&files[f]).unwrap();
         let mut doc: toml::Value = toml::from_str(&text).unwrap();
         let new = hostile(leaf(&mut doc, path_in_doc), choice);
         if let Err(e) = check(&files[f], path_in_doc, &new) {
-            failures.borrow_mut().push(e.clone());
-            return Err(TestCaseError::fail(e));
+            failures.insert(e);
         }
-        Ok(())
-    });
-    let failures = failures.into_inner();
+    }
     assert!(
-        result.is_ok(),
-        "{result:?}\nall failures seen: {failures:#?}"
+        failures.is_empty(),
+        "{} violations:\n{}",
+        failures.len(),
+        failures.into_iter().collect::<Vec<_>>().join("\n")
     );
 }
