@@ -8,12 +8,12 @@
 //!
 //! **Writes** ([`write_atomic`], [`write_atomic_via`]): the content goes into a temporary file
 //! `.<stem>.tmp-<pid>-<n>.<ext>` next to the target (same file system), which is renamed over the target
-//! only once it is complete; a reader therefore sees the old complete file or the new complete file, never a half
-//! written one, even if czfem crashes. The temporary file is removed on every failure. The target must be
-//! absent or a regular file: a device, FIFO, socket or directory is refused (a rename would replace it by a
-//! regular file), and a symlink to a regular file is followed, so the file it points to is replaced and the
-//! link kept. The data are not fsync'ed (a run writes hundreds of step files and fsync costs tens of ms
-//! each): the guarantee covers a crash of czfem, not a power loss of the machine.
+//! only once it is complete; a reader therefore sees the old complete file or the new complete file, never
+//! a half written one, even if czfem crashes. The temporary file is removed on every failure. The target
+//! must be absent or a regular file: a device, FIFO, socket, directory or symlink is refused (a rename would
+//! replace it by a regular file; following a symlink could write outside the output folder). The data are
+//! not fsync'ed (a run writes hundreds of step files and fsync costs tens of ms each): the guarantee covers
+//! a crash of czfem, not a power loss of the machine.
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, BufWriter, Read, Write};
@@ -195,14 +195,10 @@ impl Drop for TempGuard {
     }
 }
 
-/// The file an atomic write replaces: `path` itself if absent or regular, the final target of a symlink to
-/// a regular file; an error for anything else.
+/// The file an atomic write replaces: `path` itself if it is absent or a regular file; an error for anything
+/// else. A symlink is refused too: following it could write outside the output folder, replacing it would
+/// replace a file that is not a regular one.
 pub fn write_target(path: &Path) -> Result<PathBuf, FileError> {
-    let not_regular = |kind| FileError::NotRegular {
-        path: path.to_path_buf(),
-        kind,
-        action: "writes",
-    };
     match fs::symlink_metadata(path) {
         Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(path.to_path_buf()),
         Err(cause) => Err(FileError::Write {
@@ -210,20 +206,11 @@ pub fn write_target(path: &Path) -> Result<PathBuf, FileError> {
             cause,
         }),
         Ok(meta) if meta.is_file() => Ok(path.to_path_buf()),
-        Ok(meta) if meta.file_type().is_symlink() => match fs::metadata(path) {
-            Ok(target) if target.is_file() => {
-                fs::canonicalize(path).map_err(|cause| FileError::Write {
-                    path: path.to_path_buf(),
-                    cause,
-                })
-            }
-            Ok(target) => Err(not_regular(kind_of(&target))),
-            Err(cause) => Err(FileError::Write {
-                path: path.to_path_buf(),
-                cause,
-            }),
-        },
-        Ok(meta) => Err(not_regular(kind_of(&meta))),
+        Ok(meta) => Err(FileError::NotRegular {
+            path: path.to_path_buf(),
+            kind: kind_of(&meta),
+            action: "writes",
+        }),
     }
 }
 
@@ -342,18 +329,20 @@ mod tests {
     }
 
     #[test]
-    fn symlink_to_a_regular_file_is_followed() {
+    fn a_symlink_is_neither_followed_nor_replaced() {
         let dir = tempfile::tempdir().unwrap();
         let real = dir.path().join("real.txt");
         let link = dir.path().join("link.txt");
         fs::write(&real, "old").unwrap();
         std::os::unix::fs::symlink(&real, &link).unwrap();
-        write_bytes_atomic(&link, b"new").unwrap();
+        let e = write_bytes_atomic(&link, b"new").unwrap_err();
+        assert!(e.to_string().contains("a symbolic link"), "{e}");
         assert!(fs::symlink_metadata(&link)
             .unwrap()
             .file_type()
             .is_symlink());
-        assert_eq!(fs::read(&real).unwrap(), b"new");
+        assert_eq!(fs::read(&real).unwrap(), b"old");
+        assert!(leftovers(dir.path()).is_empty());
     }
 
     #[test]
