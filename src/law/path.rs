@@ -292,8 +292,12 @@ fn solve_substep(
     goal: [f64; 2],
     free: [bool; 2],
 ) -> Result<(Vector2<f64>, GbkResponse), String> {
-    let q = last.state;
-    let eval = |u: Vector2<f64>| gbk_update(p, &q, u).map_err(|e| e.to_string());
+    let s = Substep {
+        p,
+        last,
+        goal,
+        free,
+    };
     // predictor from the last tangent
     let mut u = last.jump;
     let mut du_p = Vector2::zeros();
@@ -305,22 +309,11 @@ fn solve_substep(
     }
     let nfree = free.iter().filter(|&&f| f).count();
     if nfree == 0 {
-        return Ok((u, eval(u)?));
+        return Ok((u, s.eval(u)?));
     }
-    let tol = |u: &Vector2<f64>| {
-        let scale = p.c0().max(goal[0].abs()).max(goal[1].abs());
-        (1e-12 * scale).max(64.0 * f64::EPSILON * (p.kn() * u.x.abs() + p.ks() * u.y.abs()))
-    };
-    let kdiag = [p.kn(), p.ks()];
-    let residual = |r: &GbkResponse| -> Vector2<f64> {
-        Vector2::new(
-            if free[0] { r.traction.x - goal[0] } else { 0.0 },
-            if free[1] { r.traction.y - goal[1] } else { 0.0 },
-        )
-    };
     // Predictors from the last consistent tangent (continued loading) and from the elastic tangent at the
     // committed state (unloading); Newton starts from the one with the smaller residual.
-    let elastic = gbk_elastic(p, &q, last.jump).1;
+    let elastic = gbk_elastic(p, &last.state, last.jump).1;
     let predict = |c: &Matrix2<f64>| -> Vector2<f64> {
         let mut v = u;
         let rhs = Vector2::new(goal[0] - last.traction.x, goal[1] - last.traction.y) - c * du_p;
@@ -337,8 +330,8 @@ fn solve_substep(
     let mut start: Option<(f64, Vector2<f64>, GbkResponse)> = None;
     for c in [last.tangent, elastic] {
         let v = predict(&c);
-        let r = eval(v)?;
-        let n = residual(&r).norm();
+        let r = s.eval(v)?;
+        let n = s.residual(&r).norm();
         if start.as_ref().is_none_or(|(b, _, _)| n < *b) {
             start = Some((n, v, r));
         }
@@ -347,16 +340,58 @@ fn solve_substep(
         u = v;
     }
     if nfree == 1 {
-        let i = if free[0] { 0 } else { 1 };
+        s.one_free(u, if free[0] { 0 } else { 1 })
+    } else {
+        s.both_free(u)
+    }
+}
+
+/// One substep of the law-point driver: reach `goal` (jump where `!free[i]`, traction where `free[i]`) from
+/// the committed point `last`.
+struct Substep<'a> {
+    p: &'a GbkParams,
+    last: &'a PathPoint,
+    goal: [f64; 2],
+    free: [bool; 2],
+}
+
+impl Substep<'_> {
+    /// The law's response to jump `u` from the committed state.
+    fn eval(&self, u: Vector2<f64>) -> Result<GbkResponse, String> {
+        gbk_update(self.p, &self.last.state, u).map_err(|e| e.to_string())
+    }
+
+    /// Traction tolerance (Pa) at jump `u`.
+    fn tol(&self, u: &Vector2<f64>) -> f64 {
+        let (p, goal) = (self.p, self.goal);
+        let scale = p.c0().max(goal[0].abs()).max(goal[1].abs());
+        (1e-12 * scale).max(64.0 * f64::EPSILON * (p.kn() * u.x.abs() + p.ks() * u.y.abs()))
+    }
+
+    /// Traction residual on the free components.
+    fn residual(&self, r: &GbkResponse) -> Vector2<f64> {
+        let (free, goal) = (self.free, self.goal);
+        Vector2::new(
+            if free[0] { r.traction.x - goal[0] } else { 0.0 },
+            if free[1] { r.traction.y - goal[1] } else { 0.0 },
+        )
+    }
+
+    /// Only component `i` free: Newton from `u`, then a bracketed search from the best Newton iterate.
+    fn one_free(
+        &self,
+        mut u: Vector2<f64>,
+        i: usize,
+    ) -> Result<(Vector2<f64>, GbkResponse), String> {
         // Newton on the free component
         let mut best: Option<(Vector2<f64>, GbkResponse)> = None;
         for _ in 0..MAX_NEWTON {
-            let r = eval(u)?;
-            let res = residual(&r)[i];
-            if res.abs() <= tol(&u) {
+            let r = self.eval(u)?;
+            let res = self.residual(&r)[i];
+            if res.abs() <= self.tol(&u) {
                 return Ok((u, r));
             }
-            let better = best.is_none_or(|(_, b)| res.abs() < residual(&b)[i].abs());
+            let better = best.is_none_or(|(_, b)| res.abs() < self.residual(&b)[i].abs());
             if better {
                 best = Some((u, r));
             }
@@ -366,12 +401,24 @@ fn solve_substep(
             }
             u[i] -= res / d;
         }
-        // bracketed fallback on the free component
         let (u0, r0) = match best {
             Some(b) => b,
-            None => (u, eval(u)?),
+            None => (u, self.eval(u)?),
         };
-        let f0 = residual(&r0)[i];
+        self.bracketed(u0, r0, i)
+    }
+
+    /// Bracketed fallback on the free component `i` from `(u0, r0)`: expand until the residual changes sign,
+    /// then find the root.
+    fn bracketed(
+        &self,
+        u0: Vector2<f64>,
+        r0: GbkResponse,
+        i: usize,
+    ) -> Result<(Vector2<f64>, GbkResponse), String> {
+        let (p, goal) = (self.p, self.goal);
+        let kdiag = [p.kn(), p.ks()];
+        let f0 = self.residual(&r0)[i];
         let dir = if f0 > 0.0 { -1.0 } else { 1.0 };
         let mut h = (f0.abs() / kdiag[i]).max(1e-6 * (u0[i].abs() + p.sigma_t0() / kdiag[i]));
         let mut ub = u0;
@@ -381,9 +428,9 @@ fn solve_substep(
             let mut v = u0;
             v[i] = u0[i] + dir * h;
             // a jump the law refuses as too large ends the search: the target is out of reach
-            let Ok(rb) = eval(v) else { break };
+            let Ok(rb) = self.eval(v) else { break };
             ub = v;
-            fb = residual(&rb)[i];
+            fb = self.residual(&rb)[i];
             reached = if dir > 0.0 {
                 reached.max(rb.traction[i])
             } else {
@@ -406,8 +453,8 @@ fn solve_substep(
         let f = |x: f64| {
             let mut v = u0;
             v[i] = x;
-            match eval(v) {
-                Ok(r) => residual(&r)[i],
+            match self.eval(v) {
+                Ok(r) => self.residual(&r)[i],
                 Err(_) => {
                     evals_ok = false;
                     0.0
@@ -427,49 +474,53 @@ fn solve_substep(
         }
         let mut v = u0;
         v[i] = x;
-        let r = eval(v)?;
-        let res = residual(&r)[i];
-        if res.abs() <= tol(&v).max(1e-9 * p.c0()) {
+        let r = self.eval(v)?;
+        let res = self.residual(&r)[i];
+        if res.abs() <= self.tol(&v).max(1e-9 * p.c0()) {
             return Ok((v, r));
         }
-        return Err(format!(
+        Err(format!(
             "prescribed {name} = {:e} Pa lies in a jump of the response (closest {:e} Pa at {name}-jump {x:e} m)",
             goal[i],
             r.traction[i]
-        ));
+        ))
     }
-    // both components free: damped Newton
-    let mut r = eval(u)?;
-    for _ in 0..MAX_NEWTON {
-        let res = residual(&r);
-        if res.amax() <= tol(&u) {
-            return Ok((u, r));
-        }
-        let Some(inv) = r.tangent.try_inverse() else {
-            break;
-        };
-        let step = inv * res;
-        let mut alpha = 1.0;
-        let mut improved = false;
-        for _ in 0..30 {
-            let v = u - step * alpha;
-            let rv = eval(v)?;
-            if residual(&rv).norm() < res.norm() {
-                u = v;
-                r = rv;
-                improved = true;
+
+    /// Both components free: damped Newton from `u`.
+    fn both_free(&self, mut u: Vector2<f64>) -> Result<(Vector2<f64>, GbkResponse), String> {
+        let mut r = self.eval(u)?;
+        for _ in 0..MAX_NEWTON {
+            let res = self.residual(&r);
+            if res.amax() <= self.tol(&u) {
+                return Ok((u, r));
+            }
+            let Some(inv) = r.tangent.try_inverse() else {
+                break;
+            };
+            let step = inv * res;
+            let mut alpha = 1.0;
+            let mut improved = false;
+            for _ in 0..30 {
+                let v = u - step * alpha;
+                let rv = self.eval(v)?;
+                if self.residual(&rv).norm() < res.norm() {
+                    u = v;
+                    r = rv;
+                    improved = true;
+                    break;
+                }
+                alpha *= 0.5;
+            }
+            if !improved {
                 break;
             }
-            alpha *= 0.5;
         }
-        if !improved {
-            break;
-        }
+        let goal = self.goal;
+        Err(format!(
+            "prescribed traction ({:e}, {:e}) Pa cannot be reached (last ({:e}, {:e}) Pa): strength exceeded",
+            goal[0], goal[1], r.traction.x, r.traction.y
+        ))
     }
-    Err(format!(
-        "prescribed traction ({:e}, {:e}) Pa cannot be reached (last ({:e}, {:e}) Pa): strength exceeded",
-        goal[0], goal[1], r.traction.x, r.traction.y
-    ))
 }
 
 /// Write the points as CSV atomically (temporary file in the same directory, then rename).
