@@ -91,7 +91,6 @@ pub struct Energies {
 /// Pattern, positions and the constant bulk part, built once per model.
 pub struct Assembler {
     pub pattern: Pattern,
-    tri_pos: Vec<[u32; 36]>,
     /// Per interface point: the 4×4 block over `[a_x, a_y, b_x, b_y]`, row-major.
     iface_pos: Vec<[[u32; 16]; 2]>,
     /// Bulk stiffness values in pattern order.
@@ -268,7 +267,6 @@ impl Assembler {
         let bulk_full = NodeCsr::from_triplets(2 * mesh.coords.len(), triplets);
         Ok(Assembler {
             pattern,
-            tri_pos,
             iface_pos,
             bulk_values,
             d_matrices,
@@ -424,10 +422,5 @@ impl Assembler {
                 [s[0], s[1], s[2]]
             })
             .collect()
-    }
-
-    /// Triangle entry positions (for tests and benchmarks).
-    pub fn triangle_positions(&self) -> &[[u32; 36]] {
-        &self.tri_pos
     }
 }

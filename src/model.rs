@@ -281,24 +281,6 @@ impl Model {
             report.specimen_height.unwrap_or(hi[1] - lo[1]),
         )
     }
-
-    /// Human description of equation `eq`: node copy, component and position.
-    pub fn describe_equation(&self, eq: usize) -> String {
-        match self.dofs.eq_owner.get(eq) {
-            Some(&d) => {
-                let (node, c) = (d / 2, d % 2);
-                let x = self.mesh.coords[node];
-                format!(
-                    "u_{} of node copy {node} (original node {}) at ({:.6}, {:.6}) m",
-                    ["x", "y"][c],
-                    self.mesh.parent_node[node],
-                    x[0],
-                    x[1]
-                )
-            }
-            None => format!("equation {eq}"),
-        }
-    }
 }
 
 /// The insertion rule of a case.

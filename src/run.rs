@@ -190,10 +190,7 @@ pub fn run(case: &Case, options: &RunOptions) -> Result<RunResult, Error> {
 
     // Summary.
     let records = &outcome.records;
-    let last = records
-        .last()
-        .cloned()
-        .unwrap_or_else(|| records_fallback(&model));
+    let last = records.last().cloned().unwrap_or_else(records_fallback);
     let peak = records
         .get(outcome.peak_step)
         .cloned()
@@ -283,8 +280,8 @@ pub fn run(case: &Case, options: &RunOptions) -> Result<RunResult, Error> {
     })
 }
 
-fn records_fallback(model: &Model) -> StepRecord {
-    let _ = model;
+/// The record of a run that took no step.
+fn records_fallback() -> StepRecord {
     StepRecord {
         step: 0,
         lambda: 0.0,

@@ -305,12 +305,6 @@ impl CohesiveBar {
         self.p.softening.steepest() * f0 * f0 / (2.0 * g)
     }
 
-    /// `du/dκ = 1 + C σt′(κ)` on the softening branch (dimensionless; right derivative at kinks).
-    pub fn du_dkappa(&self, kappa: f64) -> f64 {
-        let (f0, g) = (self.p.tensile_strength, self.p.fracture_energy);
-        1.0 + self.compliance() * self.p.softening.slope(f0, g, kappa)
-    }
-
     /// Smallest `du/dκ` on the softening branch, `1 − C max|σt′|`.
     pub fn min_du_dkappa(&self) -> f64 {
         1.0 - self.compliance() * self.steepest_slope()

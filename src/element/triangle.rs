@@ -3,7 +3,6 @@
 //! Nodes counter-clockwise; element DOFs `[u1x, u1y, u2x, u2y, u3x, u3y]` (m). Stresses in Pa, forces in N for the
 //! given out-of-plane thickness (m). Allocation-free.
 
-use crate::law::elastic::{Analysis, Elastic};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// Element DOF vector of a triangle.
@@ -70,14 +69,10 @@ pub fn strain_energy(x: &[[f64; 2]; 3], d: &Matrix3<f64>, thickness: f64, u: &Tr
     0.5 * eps.dot(&(d * eps)) * area * thickness
 }
 
-/// Convenience: the constitutive matrix of a material.
-pub fn material_matrix(m: &Elastic, analysis: Analysis) -> Matrix3<f64> {
-    m.matrix(analysis)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::law::elastic::{Analysis, Elastic};
 
     const X: [[f64; 2]; 3] = [[0.0, 0.0], [2.0, 0.5], [0.3, 1.7]];
 

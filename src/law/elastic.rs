@@ -75,14 +75,6 @@ impl Elastic {
             Analysis::PlaneStrain => self.young / (1.0 - self.poisson * self.poisson),
         }
     }
-
-    /// Out-of-plane stress `σ_zz` (Pa) for the in-plane stresses.
-    pub fn sigma_zz(&self, analysis: Analysis, sxx: f64, syy: f64) -> f64 {
-        match analysis {
-            Analysis::PlaneStress => 0.0,
-            Analysis::PlaneStrain => self.poisson * (sxx + syy),
-        }
-    }
 }
 
 #[cfg(test)]

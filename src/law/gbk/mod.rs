@@ -407,20 +407,6 @@ pub fn gbk_fully_cracked(p: &GbkParams, state: &GbkState) -> bool {
         || gbk_damage(p, state) >= 1.0 - 1e-9
 }
 
-/// Output code for the interface `mode` field: 0 intact, ±1 softening, ±2 fully cracked; positive when the
-/// accumulated inelastic displacement is opening-dominated (`kappa_n ≥ kappa_s`), negative when slip-dominated.
-pub fn gbk_mode(p: &GbkParams, state: &GbkState) -> i8 {
-    if state.kappa <= 0.0 {
-        return 0;
-    }
-    let m = if gbk_fully_cracked(p, state) { 2 } else { 1 };
-    if state.kappa_n >= state.kappa_s {
-        m
-    } else {
-        -m
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -294,10 +294,6 @@ impl GbkParams {
     pub fn cap_possible(&self) -> bool {
         self.cap_possible
     }
-    /// Copy with a different stiffness (Pa/m), re-validated against the snap-back guard.
-    pub fn with_stiffness(&self, kn: f64, ks: f64) -> Result<Self, LawError> {
-        Self::build(self.inputs.clone(), kn, ks)
-    }
     /// Copy with a different plastic fraction β, re-validated.
     pub fn with_plastic_fraction(&self, beta: f64) -> Result<Self, LawError> {
         let mut i = self.inputs.clone();
