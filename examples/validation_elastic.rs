@@ -7,7 +7,7 @@
 //! - `fenicsx_disc_difference.png`: |u_czfem − u_FEniCSx| / max|u| of every node (P1) and node copy (DG,
 //!   α = 50 and 1000) against its radius;
 //! - `fenicsx_disc_compliance.png`: the stiffness ratio K_laced/K_P1 of the disc against α, czfem and the
-//!   FEniCSx references, with model.md's 1/(1 + √3/α) and the first-order prediction from the P1 field.
+//!   FEniCSx references, with the estimate 1/(1 + √3/α) and the first-order prediction from the P1 field.
 //!
 //! `cargo run --release --example validation_elastic -- bench [SIZES_MM] [REPEATS] [auto|lu]` runs the
 //! benchmark of `czfem::bench` (sizes in mm, comma-separated; default 2,1,0.5,0.3 and 3 repeats).
@@ -618,7 +618,7 @@ fn fenicsx_figures(out: &Path) -> Result<()> {
     spec.log_x = true;
     spec.legend = LegendPosition::LowerRight;
     spec.series.push(
-        Series::new("model.md 1/(1 + √3/α)", curve(3f64.sqrt()), Style::Line)
+        Series::new("estimate 1/(1 + √3/α)", curve(3f64.sqrt()), Style::Line)
             .with_color(PALETTE[7]),
     );
     spec.series.push(

@@ -1,4 +1,4 @@
-//! Performance benchmark (issue 3): the elastic Brazilian disc of `meshes/brazilian_disc.geo` with an
+//! Performance benchmark: the elastic Brazilian disc of `meshes/brazilian_disc.geo` with an
 //! elastic interface on every inter-element edge (the case of `cases/brazilian_elastic.toml`: α = 50,
 //! rigid top jaw, plane stress, 25 mm thick), meshed by gmsh at each size `h`.
 //!

@@ -2,8 +2,8 @@
 //! interfaces): the closed-form load–displacement curve, its snap-back, and a distance to it.
 //!
 //! Bar: length `L` (m), cross-section `A` (m²), Young's modulus `E` (Pa), uniform stress `σ` (Pa).
-//! Crack (Mode I envelope of model.md): normal stiffness `k_n` (Pa/m), strength `σt0` (Pa), fracture energy
-//! `GfI` (J/m²), softening `σt(κ)` linear / bilinear / exponential (model.md, "Softening"). Before the peak the
+//! Crack (Mode I envelope of the GBK law, docs/cohesive_law.md): normal stiffness `k_n` (Pa/m), strength `σt0` (Pa), fracture energy
+//! `GfI` (J/m²), softening `σt(κ)` linear / bilinear / exponential (docs/cohesive_law.md, "Equations in brief"). Before the peak the
 //! crack opens elastically, `g = σ/k_n`; after it `σ = σt(κ)` and `g = σ/k_n + κ` with `κ` the inelastic
 //! opening. The `m` extra interfaces of stiffness `k_e` (Pa/m) stay elastic (artificial compliance).
 //!
@@ -24,7 +24,7 @@ use thiserror::Error;
 /// Stress `σ/σt0` at which the traced exponential curve stops (the law reaches zero only asymptotically).
 pub const EXPONENTIAL_TAIL: f64 = 1e-6;
 
-/// Shape of the tensile softening curve `σt(κ)` (area `GfI`), as in model.md.
+/// Shape of the tensile softening curve `σt(κ)` (area `GfI`), as in [`crate::law::softening`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SofteningShape {
     /// `σt0 (1 − κ/w)`, `w = 2 GfI/σt0`.
@@ -481,7 +481,7 @@ mod tests {
         SofteningShape::Exponential,
     ];
 
-    /// SR1-like interface on a bar of 50 mm × 50 mm section; `k_n` meets model.md's local guard. With
+    /// SR1-like interface on a bar of 50 mm × 50 mm section; `k_n` meets the local snap-back guard ([`crate::law::guard`]). With
     /// three extra interfaces the bar snaps back beyond 45 mm (linear), 25 mm (bilinear), 20 mm (exp.).
     fn params(shape: SofteningShape, length: f64) -> BarParams {
         BarParams {

@@ -1,4 +1,4 @@
-//! Closed forms of a single GBK interface (model.md, "Closed forms the tests must hit").
+//! Closed forms of a single GBK interface (docs/cohesive_law.md, "Closed forms").
 //!
 //! These evaluate the strength envelope directly (strength functions and the flow rule), never the update,
 //! so that law-point and FE-level tests can compare against them independently. Units: Pa, m, J/m².

@@ -2,7 +2,7 @@
 //!
 //! Nodes `(a1, a2 | b1, b2)`, element DOFs `[a1x, a1y, a2x, a2y, b1x, b1y, b2x, b2y]` (m). Integration point `k`
 //! sits at the node pair `(a_k, b_k)` with weight `L t / 2` (m²), so its jump `u_b_k − u_a_k` depends on that
-//! pair only. Local frame of model.md: `n` from side A to side B (the edge `a1 → a2` rotated by −90°), `s` = `n`
+//! pair only. Local frame: `n` from side A to side B (the edge `a1 → a2` rotated by −90°), `s` = `n`
 //! rotated by −90°; local jump `(u_n, u_s) = R (u_b − u_a)` with `R = [nᵀ; sᵀ]`. Tractions in Pa, tangents in
 //! Pa/m, forces in N. Allocation-free; geometry is the reference configuration (small displacements).
 

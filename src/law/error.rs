@@ -15,7 +15,7 @@ pub enum LawError {
         /// What it must satisfy.
         requirement: String,
     },
-    /// The interface stiffness is below the local snap-back guard of model.md.
+    /// The interface stiffness is below the local snap-back guard ([`crate::law::guard`]).
     #[error(
         "local snap-back guard: `{name}` = {value:e} Pa/m is below {required:e} Pa/m \
          (= 1.15·s·f0²/(2G) with s = {s} for {softening} softening, f0 = {f0:e} Pa, G = {g} J/m²{extra}); \

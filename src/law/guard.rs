@@ -3,7 +3,7 @@
 
 use crate::law::softening::Softening;
 
-/// Margin of the local snap-back guard (model.md): covers mixed mode near σ_dil.
+/// Margin of the local snap-back guard: covers mixed mode near σ_dil.
 pub const SNAP_BACK_MARGIN: f64 = 1.15;
 
 /// What the guard requires of one set of strengths and fracture energies.

@@ -1,4 +1,4 @@
-//! Softening curves `f(κ)` of the cohesive law (model.md, "Softening").
+//! Softening curves `f(κ)` of the cohesive law (docs/cohesive_law.md, "Equations in brief").
 //!
 //! Each curve starts at the strength `f0` (Pa) at `κ = 0`, decreases monotonically, encloses the area `g`
 //! (J/m² = Pa·m) and is zero beyond its end. `κ` (m) is the path length of inelastic displacement. The same
@@ -123,7 +123,7 @@ impl Softening {
         self.kinks(f0, g).iter().filter(|&&k| kappa >= k).count()
     }
 
-    /// Steepest slope in units of `f0²/(2g)` (the `s` of model.md): 1, 5/3, 2.
+    /// Steepest slope in units of `f0²/(2g)` (the `s` of the snap-back guard): 1, 5/3, 2.
     pub fn steepest_slope_factor(self) -> f64 {
         match self {
             Softening::Linear => 1.0,

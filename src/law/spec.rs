@@ -11,7 +11,7 @@
 //! GfII = 200.0                # J/m²
 //! softening = "bilinear"      # "linear" | "bilinear" (default) | "exponential"
 //! plastic_fraction = 0.5      # β in [0, 1]
-//! # optional, defaults of model.md: sigma_dil = -c0, sigma_b = -0.05 c0, u_dil = end of the c law
+//! # optional, defaults: sigma_dil = -c0, sigma_b = -0.05 c0, u_dil = end of the c law
 //! open_shear = "slide"        # "slide" (default) | "dilatant": shear of an open crack, see docs/cohesive_law.md
 //! ```
 
@@ -25,7 +25,7 @@ use super::LawError;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Deserialize, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum LawKind {
-    /// The mixed-mode GBK law of model.md.
+    /// The mixed-mode GBK law (docs/cohesive_law.md).
     #[default]
     Gbk,
     /// Linear elastic interface `t = diag(kn, ks) u` (no failure; strengths are ignored except by `eta`).
@@ -42,7 +42,7 @@ impl LawKind {
     }
 }
 
-/// Treatment of shear of an open crack (the open decision of model.md; see docs/cohesive_law.md).
+/// Treatment of shear of an open crack (docs/cohesive_law.md, "Shear of an open crack").
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Deserialize, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum OpenShear {
@@ -56,7 +56,7 @@ pub enum OpenShear {
     Dilatant,
 }
 
-/// How the elastic interface stiffness is defined (model.md, "Stiffness").
+/// How the elastic interface stiffness is defined (docs/cohesive_law.md, "Parameters").
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(try_from = "RawStiffness", into = "RawStiffness")]
 pub enum StiffnessSpec {
@@ -193,7 +193,7 @@ impl StiffnessSpec {
 }
 
 /// Predicted fraction of artificial compliance of an all-edge interface mesh with stiffness factor α:
-/// `1 − 1/(1 + √3/α)` (3.4 % at α = 50; model.md, "Stiffness").
+/// `1 − 1/(1 + √3/α)` (3.4 % at α = 50; docs/cohesive_law.md, "Parameters").
 pub fn predicted_artificial_compliance(alpha: f64) -> f64 {
     1.0 - 1.0 / (1.0 + 3f64.sqrt() / alpha)
 }
@@ -254,7 +254,7 @@ pub struct CohesiveSpec {
 }
 
 impl CohesiveSpec {
-    /// Reference parameter set SR1 of model.md (weak sandstone; stiffness α = 50).
+    /// Reference parameter set SR1 (weak sandstone; stiffness α = 50; docs/verification.md).
     pub fn sr1() -> Self {
         CohesiveSpec {
             law: LawKind::Gbk,
@@ -394,7 +394,7 @@ impl CohesiveSpec {
     }
 }
 
-/// Smallest stiffnesses `(kn_min, ks_min)` (Pa/m) allowed by the local snap-back guard of model.md:
+/// Smallest stiffnesses `(kn_min, ks_min)` (Pa/m) allowed by the local snap-back guard (docs/cohesive_law.md, "Return algorithm"):
 /// `kn ≥ 1.15 s σt0²/(2GfI)`, `ks ≥ 1.15 s c0²/(2GfII)`; when the tension cap can act (`c0 < μσt0` or
 /// `GfII/c0 < GfI/σt0`) the effective tensile strength `c/μ` softens with slope up to `s c0²/(2μGfII)`, so
 /// `kn` must also exceed 1.15 times that (ours).

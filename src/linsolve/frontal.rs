@@ -129,11 +129,8 @@ struct Lane {
     stack: Vec<f64>,
 }
 
-/// Factorisations of less work than this (flops, [`FrontalLu::flops`]) run on one lane. Measured with
-/// `czfem bench` on the 2-core machine (medians of 9, unsymmetric disc tangents, 2026-12-15): at
-/// h = 1 mm (3.9e8 flops) two lanes take 0.016 s against 0.022 s on one, 1.4 ×; at 1.5 mm (1.1e8) the two
-/// were within the noise of each other (0.008 s, either faster in one of two runs), at 2 mm (0.6e8) one
-/// lane was faster.
+/// Factorisations of less work than this (flops, [`FrontalLu::flops`]) run on one lane: below it, starting
+/// the lanes costs more than eliminating side by side saves (`czfem bench` shows both; docs/benchmark.md).
 pub const PARALLEL_ELIMINATION_MIN_FLOPS: f64 = 2e8;
 
 /// A split into lanes is kept only if its critical path (the heaviest lane plus the supernodes above the
@@ -1135,7 +1132,7 @@ fn eliminate(
     }
     let l = MatRef::from_column_major_slice_with_stride(panel, m, k, m);
     let mut u = MatMut::from_column_major_slice_mut(u12, k, p);
-    // One thread: two measured slower on the 2-core machine even for the largest fronts (docs/benchmark.md).
+    // One thread: within a front faer's parallel kernels cost more than they save (docs/benchmark.md).
     solve_unit_lower_triangular_in_place(l.get(..k, ..), u.as_mut(), Par::Seq);
     matmul(
         MatMut::from_column_major_slice_mut(f22, p, p),

@@ -20,7 +20,7 @@
 //! [`Method::Lu`] forces faer's LU (the reference, and for measurements). Right-hand sides are
 //! column-major blocks, solved in place. faer's factorisations: systems below
 //! [`PARALLEL_FACTORISATION_MIN_EQUATIONS`] are factorised and solved on one thread, larger ones on rayon's
-//! threads (measured, see the constant). The multifrontal LU eliminates independent subtrees of its
+//! threads. The multifrontal LU eliminates independent subtrees of its
 //! elimination tree side by side on rayon's threads once the work pays for it
 //! ([`frontal::PARALLEL_ELIMINATION_MIN_FLOPS`]); its factor is the same to the bit either way.
 
@@ -217,14 +217,12 @@ pub struct LuSolver {
 const SYMMETRY_TOLERANCE: f64 = 1e-12;
 
 /// Systems with at least this many equations are factorised and solved on rayon's threads, smaller ones on
-/// one thread. Measured on the 2-core development machine with the elastic disc (`czfem bench`, medians of
-/// 3, 2026-12-15): one thread is faster at 29 260 equations (numeric Cholesky 0.017 s against 0.027 s; LU of
-/// a softened fracture tangent 0.097 s against 0.14 s) and at 117 676 (0.112 s against 0.147 s), two threads
-/// at 308 836 (0.44 s against 0.70 s).
+/// one thread: faer's parallel kernels pay for their synchronisation only on large systems (`czfem bench`;
+/// docs/benchmark.md).
 pub const PARALLEL_FACTORISATION_MIN_EQUATIONS: usize = 200_000;
 
 /// A multifrontal solution whose normwise backward error exceeds this is refined (a stable LU gives a few
-/// 1e-16; measured on the default disc's tangents: see docs/benchmark.md).
+/// 1e-16; docs/benchmark.md).
 pub const REFINE_ABOVE: f64 = 1e-14;
 /// Refinement steps at most per right-hand side.
 pub const MAX_REFINEMENTS: usize = 2;

@@ -51,7 +51,7 @@ pub struct Mesh {
 ///
 /// Nodes `(a1, a2 | b1, b2)`: `a_k` and `b_k` are copies of the same original node. The edge `a1 → a2` runs
 /// counter-clockwise around triangle A, so the unit normal `n` (from A into B) is the edge tangent rotated by
-/// −90°, and `s` is `n` rotated by −90°: `(s, n)` is right-handed (model.md, "Kinematics and sign").
+/// −90°, and `s` is `n` rotated by −90°: `(s, n)` is right-handed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Interface {
     /// `[a1, a2, b1, b2]`, indices into [`LacedMesh::coords`].

@@ -1,7 +1,7 @@
 //! The GBK mixed-mode cohesive law (Gui, Bui & Kodikara 2015, after Cervenka et al. 1998) as pure functions.
 //!
-//! Exactly the law of `/work/shared/model.md`; the choices left open there are documented in
-//! `docs/cohesive_law.md`. Conventions: jump `u = (u_n, u_s)` (m), `u_n > 0` opens; traction `t = (σ, τ)` (Pa),
+//! The law is stated in `docs/cohesive_law.md` ("Equations in brief"), with every choice of ours under
+//! "Choices \[ours\]". Conventions: jump `u = (u_n, u_s)` (m), `u_n > 0` opens; traction `t = (σ, τ)` (Pa),
 //! `σ > 0` tension; stiffnesses Pa/m; energies J/m².
 //!
 //! Use: [`gbk_update`] evaluates the trial (elastic rule at the committed state), returns to the strength
@@ -70,7 +70,7 @@ pub enum Regime {
     FullySoftened,
 }
 
-/// Branch of the normal slope of the elastic rule at the trial jump (model.md, "Elastic rule"): the trial
+/// Branch of the normal slope of the elastic rule at the trial jump (docs/cohesive_law.md, "Equations in brief"): the trial
 /// traction is linear in the jump within a branch, and its normal slope jumps between branches. Newton's
 /// method treats a change of branch between iterates like a change of [`Regime`] (a secant update of the
 /// point's tangent), since the return inherits the kink with the regime label unchanged.
@@ -111,7 +111,7 @@ pub struct GbkResponse {
     pub tangent: Matrix2<f64>,
     /// Trial state: commit it only when the global step converges.
     pub state: GbkState,
-    /// Dissipation increment ΔD (J/m²) relative to the committed state (model.md step 6).
+    /// Dissipation increment ΔD (J/m²) relative to the committed state (docs/cohesive_law.md, "Equations in brief").
     pub dissipation: f64,
     /// What happened.
     pub regime: Regime,
@@ -300,7 +300,7 @@ pub fn gbk_update(
     // inelastic increment Δu_i = K⁻¹(t_tr − t) (= Δλ m̂ at convergence; exact for the bookkeeping)
     let du = inelastic_jump(p, tr.t, t);
 
-    // Bookkeeping of model.md step 4. The offsets are written as `u − t/k` where that is algebraically
+    // Bookkeeping (docs/cohesive_law.md, "Equations in brief"). The offsets are written as `u − t/k` where that is algebraically
     // identical to `u_p + Δu_i` (e.g. u_ps + Δu_i,s = u_s − τ/k_s): the elastic rule at the new state then
     // reproduces t to round-off of t itself, even after a huge increment.
     let mut s = *committed;
@@ -377,7 +377,7 @@ pub fn gbk_update(
     })
 }
 
-/// Stored energy ψ(u; q) (J/m²) of the elastic rule at state `state` (model.md).
+/// Stored energy ψ(u; q) (J/m²) of the elastic rule at state `state`.
 pub fn gbk_stored_energy(p: &GbkParams, state: &GbkState, jump: Vector2<f64>) -> f64 {
     stored_energy(p, state, &jump)
 }

@@ -1,4 +1,4 @@
-//! Implicit return mapping of the GBK law with full `K = diag(k_n, k_s)` (model.md, "Stress update" 3 and 5).
+//! Implicit return mapping of the GBK law with full `K = diag(k_n, k_s)` (docs/cohesive_law.md, "Return algorithm").
 //!
 //! Unknowns `(σ, w = |τ|, Δλ)` with `sign τ = sign τ_tr` (the shear equation keeps the sign). Three return
 //! types, tried in this order:
@@ -33,7 +33,7 @@ pub(crate) struct Returned {
     pub dlam: f64,
     pub tangent: Matrix2<f64>,
     pub kind: ReturnKind,
-    /// The returned point lies on the tensile side (σ ≥ 0 bookkeeping of model.md step 4).
+    /// The returned point lies on the tensile side (the σ ≥ 0 bookkeeping).
     pub tensile: bool,
     /// Strengths at κ_n + Δλ.
     pub strength: Strength,

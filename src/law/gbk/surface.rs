@@ -1,4 +1,4 @@
-//! Strength surface, softening of the strengths and dilatancy of the GBK law (model.md).
+//! Strength surface, softening of the strengths and dilatancy of the GBK law (docs/cohesive_law.md, "Equations in brief").
 //!
 //! `F(σ, τ, κ) = sqrt(τ² + a²) − (c − μσ)`, `σt_e = min(σt, c/μ)`, `a = c − μσt_e` (exactly 0 with the cap).
 
@@ -48,7 +48,7 @@ impl Strength {
 /// Flow rule used by a return.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Flow {
-    /// model.md: γ = 1 for σ ≥ 0, the dilatant γ(σ, κ) for σ < 0.
+    /// γ = 1 for σ ≥ 0, the dilatant γ(σ, κ) for σ < 0.
     Dilatant,
     /// Tensile side of an open crack: `γ = clamp((σ + σ_s)/σ_ramp, 0, 1)`, `σ_ramp = OPEN_RAMP · σt0`,
     /// `σ_s = OPEN_RAMP_SHIFT · σ_ramp`: the dilatancy of the associated flow fades as σ → 0, so shearing an
@@ -144,7 +144,7 @@ impl GbkParams {
         self.strength(kappa).tau0()
     }
 
-    /// Dilatancy factor γ(σ, κ) of the flow `m = (γμ, τ/R)` (model.md, "Flow"); 1 for σ ≥ 0.
+    /// Dilatancy factor γ(σ, κ) of the flow `m = (γμ, τ/R)` (docs/cohesive_law.md, "Equations in brief"); 1 for σ ≥ 0.
     pub fn dilatancy_factor(&self, sigma: f64, kappa: f64) -> f64 {
         self.gamma(sigma, kappa, Flow::Dilatant).g
     }

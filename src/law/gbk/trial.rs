@@ -1,4 +1,4 @@
-//! Elastic rule at a frozen state (trial, unloading, stored energy) — model.md, "Elastic rule".
+//! Elastic rule at a frozen state (trial, unloading, stored energy) (docs/cohesive_law.md, "Equations in brief").
 
 use nalgebra::Vector2;
 
