@@ -216,3 +216,49 @@ fn converge_is_a_mesh_study_that_status_and_collect_read() {
     );
     assert!(!dir.path().join("big").exists());
 }
+
+#[test]
+fn a_run_killed_midway_is_missing_and_leaves_no_complete_looking_record() {
+    require_gmsh();
+    let dir = tempfile::tempdir().expect("tempdir");
+    write_bar_case(dir.path());
+    // 8000 triangles: seconds of work after its summary.json appears, time enough to kill it midway.
+    write_study(dir.path(), "fine", "", "mesh.size = [0.001]");
+    czfem_ok(
+        dir.path(),
+        &["study", "fine.toml", "--out", "f", "--dry-run"],
+    );
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_czfem"))
+        .current_dir(dir.path())
+        .args(["study", "run-one", "f/manifest.json", "0"])
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("run-one");
+    let run_dir = dir.path().join("f/runs/0000_h1mm");
+    let start = std::time::Instant::now();
+    while !run_dir.join("summary.json").is_file() {
+        assert!(start.elapsed().as_secs() < 60, "no summary.json after 60 s");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().expect("kill");
+    child.wait().expect("wait");
+    assert!(
+        !run_dir.join("study_row.json").exists(),
+        "killed before its record"
+    );
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(run_dir.join("summary.json")).expect("summary"),
+    )
+    .expect("a complete file (written atomically)");
+    assert_eq!(summary["status"], "running", "it does not look complete");
+    let status = czfem_ok(dir.path(), &["study", "status", "f"]);
+    assert!(
+        status.contains("1 missing") && status.contains("killed"),
+        "{status}"
+    );
+    czfem_ok(dir.path(), &["study", "collect", "f"]);
+    let (header, rows) = read_csv(&dir.path().join("f/study.csv"));
+    assert_eq!(rows.len(), 1);
+    assert!(cell(&header, &rows[0], "status").starts_with("missing: started on"));
+    assert_eq!(cell(&header, &rows[0], "peak_load_N"), "");
+}
