@@ -256,6 +256,44 @@ pub const RELAX_MAX_IN_A_ROW: usize = 3;
 pub const JUMP_INCREMENT_RATIO: f64 = 0.2;
 /// Most relaxation steps of one relaxation; beyond, the run stops (no equilibrium found at that control).
 pub const RELAX_MAX_STEPS: usize = 2000;
+/// The progress rule of a relaxation: it stops the run when this many relaxation steps in a row have not
+/// brought the out-of-balance force (the damping force `γ C (a − a_n)` relative to the load, the measure
+/// that ends the relaxation at the loose tolerance) below the smallest value it had reached before. A
+/// relaxation on its way to an equilibrium keeps lowering it; one wandering between damped states does not.
+pub const RELAX_STALL_STEPS: usize = 200;
+
+/// The out-of-balance record of one relaxation ([`RELAX_STALL_STEPS`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RelaxProgress {
+    /// Smallest relative out-of-balance force so far, and the relaxation step that reached it.
+    pub best: f64,
+    pub best_step: usize,
+    /// Relaxation steps observed.
+    pub steps: usize,
+}
+
+impl Default for RelaxProgress {
+    fn default() -> Self {
+        RelaxProgress {
+            best: f64::INFINITY,
+            best_step: 0,
+            steps: 0,
+        }
+    }
+}
+
+impl RelaxProgress {
+    /// Records the out-of-balance `out` of the next relaxation step; returns whether the relaxation has
+    /// stalled ([`RELAX_STALL_STEPS`] steps without a new smallest value).
+    pub fn observe(&mut self, out: f64) -> bool {
+        self.steps += 1;
+        if out < self.best {
+            self.best = out;
+            self.best_step = self.steps;
+        }
+        self.steps - self.best_step >= RELAX_STALL_STEPS
+    }
+}
 
 /// Default `control.dissipation_threshold`, as a fraction of the Mode-I fracture energy `GfI L t` (J) of the
 /// median cohesive interface ([`default_dissipation_threshold`]).
@@ -443,6 +481,8 @@ struct Relaxing {
     steps: usize,
     /// Load factor and dissipated energy (J) where the relaxation started.
     origin: (f64, f64),
+    /// Its out-of-balance record ([`RELAX_STALL_STEPS`]).
+    progress: RelaxProgress,
 }
 
 /// Runs the path-following analysis of `model`.
@@ -1035,6 +1075,25 @@ impl<'m, 'o> Runner<'m, 'o> {
                     self.emit(rec, is_peak)?;
                     if relaxing.is_some() {
                         if !relaxed {
+                            if let Some(p) = self.relax.as_ref().map(|r| r.progress) {
+                                if p.steps - p.best_step >= RELAX_STALL_STEPS {
+                                    return Ok((
+                                        format!(
+                                            "stopped: the relaxation from step {} found no equilibrium: its \
+                                             out-of-balance force has not fallen below its smallest value \
+                                             ({:.3e} of the load, relaxation step {}) in the last \
+                                             {RELAX_STALL_STEPS} relaxation steps (load {:.6e} N; an \
+                                             equilibrium ends a relaxation at {:.0e})",
+                                            step + 1 - p.steps,
+                                            p.best,
+                                            p.best_step,
+                                            self.last_load(),
+                                            self.ctl.loose_tolerance
+                                        ),
+                                        false,
+                                    ));
+                                }
+                            }
                             if self
                                 .relax
                                 .as_ref()
@@ -1146,6 +1205,7 @@ impl<'m, 'o> Runner<'m, 'o> {
                             force: Vec::new(),
                             steps: 0,
                             origin: (self.state.lambda, self.ledger.dissipated),
+                            progress: RelaxProgress::default(),
                         });
                         attempts = 0;
                         continue;
@@ -1385,6 +1445,7 @@ impl<'m, 'o> Runner<'m, 'o> {
         } else {
             let eased = iterations <= self.ctl.optimal_iterations;
             if let Some(relax) = &mut self.relax {
+                relax.progress.observe(out);
                 if eased {
                     relax.gamma *= RELAX_GAMMA_EASE;
                 }
@@ -1770,4 +1831,38 @@ fn first_yield(model: &Model, committed: &[[GbkState; 2]], u0: &[f64], d_f: &[f6
             best
         })
         .reduce(|| f64::INFINITY, f64::min)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_relaxation_that_keeps_lowering_its_out_of_balance_never_stalls() {
+        let mut p = RelaxProgress::default();
+        // slowly, with setbacks: a new smallest value every 150 steps
+        for i in 0..3000 {
+            let out = 1.0 / (1 + i / 150) as f64 + if i % 2 == 0 { 0.0 } else { 0.5 };
+            assert!(!p.observe(out), "stalled at relaxation step {}", p.steps);
+        }
+    }
+
+    #[test]
+    fn a_relaxation_wandering_above_its_best_stalls_after_the_window() {
+        let mut p = RelaxProgress::default();
+        let sequence = (0..10).map(|i| 1.0 - 0.05 * i as f64); // best 0.55 at step 10
+        for out in sequence {
+            assert!(!p.observe(out));
+        }
+        let mut stalled_at = None;
+        for i in 0..1000 {
+            let out = 0.6 + 0.3 * ((i as f64) * 0.37).sin().abs(); // never below 0.55
+            if p.observe(out) {
+                stalled_at = Some(p.steps);
+                break;
+            }
+        }
+        assert_eq!(stalled_at, Some(10 + RELAX_STALL_STEPS));
+        assert_eq!((p.best, p.best_step), (1.0 - 0.05 * 9.0, 10));
+    }
 }
