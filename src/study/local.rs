@@ -42,6 +42,7 @@ pub fn execute(
         });
     }
     create_dir(&dir.join("logs"))?;
+    let _lock = Lock::take(dir)?;
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<Result<StudyRow, StudyError>>>> =
         Mutex::new((0..indices.len()).map(|_| None).collect());
@@ -151,4 +152,82 @@ fn run_child(
             ),
         )
     }))
+}
+
+/// `DIR/local.lock`: one local executor per study folder at a time, so two never run the same run at once.
+struct Lock {
+    path: PathBuf,
+}
+
+impl Lock {
+    /// Takes the lock, or fails naming the live czfem process that holds it (a stale lock of a process
+    /// that is gone is taken over).
+    fn take(dir: &Path) -> Result<Lock, StudyError> {
+        let path = dir.join("local.lock");
+        let me = format!("{} {}", record::host_name(), std::process::id());
+        for _ in 0..2 {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+            {
+                Ok(mut f) => {
+                    f.write_all(me.as_bytes())
+                        .map_err(super::io_err(format!("writing {}", path.display())))?;
+                    return Ok(Lock { path });
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let holder = std::fs::read_to_string(&path).unwrap_or_default();
+                    let mut parts = holder.split_whitespace();
+                    let (host, pid) = (parts.next().unwrap_or(""), parts.next().unwrap_or(""));
+                    let alive =
+                        host == record::host_name() && Path::new("/proc").join(pid).exists();
+                    if alive && !pid.is_empty() {
+                        return Err(StudyError::Folder {
+                            dir: dir.to_path_buf(),
+                            message: format!(
+                                "czfem process {pid} is running this study's runs here already \
+                                 ({}); wait for it, or stop it",
+                                path.display()
+                            ),
+                        });
+                    }
+                    // A lock left by a process that is gone.
+                    let _ = std::fs::remove_file(&path);
+                }
+                Err(e) => return Err(super::io_err(format!("creating {}", path.display()))(e)),
+            }
+        }
+        Err(StudyError::Folder {
+            dir: dir.to_path_buf(),
+            message: format!("cannot take {}", path.display()),
+        })
+    }
+}
+
+impl Drop for Lock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_local_executor_per_folder() {
+        let dir = tempfile::tempdir().unwrap();
+        let lock = Lock::take(dir.path()).unwrap();
+        let e = Lock::take(dir.path())
+            .err()
+            .expect("held by a live process");
+        assert!(e.to_string().contains("running this study"), "{e}");
+        drop(lock);
+        assert!(!dir.path().join("local.lock").exists());
+        // A lock whose process is gone is taken over.
+        let stale = format!("{} 4294967295", record::host_name());
+        std::fs::write(dir.path().join("local.lock"), stale).unwrap();
+        let _again = Lock::take(dir.path()).unwrap();
+    }
 }

@@ -6,6 +6,7 @@
 //! DIR/manifest.json         one row per run: index, label, case, dir, params (written last, atomically)
 //! DIR/runs/NNNN_<label>/    every run's outputs, started.json and (last) study_row.json
 //! DIR/logs/<index>.log      every run's log
+//! DIR/local.lock           while a local executor runs the study (one at a time)
 //! DIR/slurm/                the sbatch scripts and jobs.json (Slurm executor)
 //! ```
 //!

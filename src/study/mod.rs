@@ -9,8 +9,8 @@
 //!    runs): one row per run with its index, label, resolved case, output folder and parameters;
 //! 3. [`record::run_one`] executes one row: it writes `runs/<dir>/started.json`, runs the case into
 //!    `runs/<dir>/`, and writes `runs/<dir>/study_row.json` last, atomically, so a run without that file is
-//!    not done whatever else its folder holds. [`local`] runs rows in worker threads; [`slurm`] submits them
-//!    as one array whose tasks call `czfem study run-one`;
+//!    not done whatever else its folder holds. [`local`] runs rows from worker threads, each in a child
+//!    process `czfem study run-one`; [`slurm`] submits them as one array whose tasks call the same;
 //! 4. [`state`] tells done / failed / running / queued / missing from those files (and `squeue`/`sacct`);
 //!    [`collect`] writes `study.csv` (one row per manifest row, in manifest order) and `study.png`.
 //!

@@ -2,7 +2,8 @@
 //! and `squeue` is on PATH, from the queue.
 //!
 //! In order: a run with a record (`study_row.json`) is done or failed; a run that the queue lists is queued or
-//! running; a run whose `started.json` names this host and a live process is running (a local executor);
+//! running; a run whose `started.json` names this host and a live process other than this one is running
+//! (a local executor);
 //! every other run is missing (never started, or killed before it finished: cancelled, timed out, out of
 //! memory, its node lost). A run that started on another host, with no queue to ask, is taken as running
 //! (it cannot be checked from here), so it is not resubmitted by mistake.
