@@ -106,3 +106,67 @@ fn a_reference_force_too_small_to_compute_with_is_refused() {
     };
     assert!(e.to_string().contains("too small"), "{e}");
 }
+
+/// A shipped case's text with `edits` (from, to) applied, parsed as if it were that file.
+fn edited(case: &str, edits: &[(&str, &str)]) -> Case {
+    let path = common::root().join(case);
+    let mut text = std::fs::read_to_string(&path).expect("case text");
+    for (from, to) in edits {
+        assert!(text.contains(from), "{case} has no `{from}`");
+        text = text.replace(from, to);
+    }
+    Case::parse(&text, &path).expect("edited case parses")
+}
+
+fn setup_error(case: &Case) -> String {
+    let model = common::model_of(case);
+    let settings = PathSettings {
+        control: case.control.clone(),
+        stop: case.stop.clone(),
+    };
+    match run_path(&model, &settings, &mut Quiet) {
+        Err(e) => e.to_string(),
+        Ok(o) => panic!("the run was not refused: {}", o.status),
+    }
+}
+
+#[test]
+fn a_block_held_only_by_a_vanishing_shear_stiffness_is_reported_singular_at_that_interface() {
+    let case = edited(
+        "cases/verification/mode_i.toml",
+        &[
+            (
+                "stiffness = { kn = 2.5e13, ks = 1.0e13 }",
+                "stiffness = { kn = 2.5e13, ks = 1e-10 }\nlaw = \"elastic\"",
+            ),
+            // the right block then slides on the interface alone
+            ("[[supports]]                                 # the right block cannot slide: pure Mode I\ngroup = \"right_block\"\ny = 0.0\n", ""),
+        ],
+    );
+    let e = setup_error(&case);
+    eprintln!("{e}");
+    assert!(e.contains("singular"), "{e}");
+    assert!(e.contains("interface 0"), "names the interface: {e}");
+    assert!(!e.contains("limit point"), "{e}");
+}
+
+#[test]
+fn a_nearly_incompressible_plane_strain_bulk_is_reported_ill_conditioned() {
+    let case = edited(
+        "cases/brazilian_elastic.toml",
+        &[
+            ("type = \"plane_stress\"", "type = \"plane_strain\""),
+            ("poisson = 0.25", "poisson = 0.49999999999999"),
+        ],
+    );
+    let e = setup_error(&case);
+    eprintln!("{e}");
+    assert!(
+        e.contains("singular") || e.contains("ill-conditioned"),
+        "{e}"
+    );
+    assert!(
+        e.contains("ν = 0.49999999999999 in plane strain"),
+        "names the material: {e}"
+    );
+}

@@ -1,6 +1,8 @@
 //! The nonlinear solver: bordered Newton iterations (`newton`), path-following constraints (`control`) and
-//! the stepping strategy with automatic switching, cut-back and stop rules (`path`).
+//! the stepping strategy with automatic switching, cut-back and stop rules (`path`), and the diagnosis of
+//! singular and ill-conditioned systems (`singular`).
 
 pub mod control;
 pub mod newton;
 pub mod path;
+pub mod singular;

@@ -45,6 +45,18 @@ pub const HELD_OVERSHOOT: f64 = 3e-2;
 /// iterates of one step keeps its last secant tangent for the rest of the step (the residual stays exact).
 pub const FREEZE_SECANT_AFTER_FLIPS: u8 = 3;
 
+/// Inverse iterations of [`System::conditioning`].
+pub const CONDITION_ITERATIONS: usize = 12;
+
+/// The conditioning estimate of the initial tangent ([`System::conditioning`]).
+#[derive(Clone, Debug)]
+pub struct Conditioning {
+    /// Estimated condition number of the Jacobi-scaled tangent (∞: singular).
+    pub condition: f64,
+    /// The softest mode found, on the equations (m, arbitrary scale).
+    pub mode: Vec<f64>,
+}
+
 /// Tolerances of one step.
 #[derive(Clone, Copy, Debug)]
 pub struct NewtonSettings {
@@ -340,6 +352,74 @@ impl<'m> System<'m> {
     /// the initial, elastic tangent (symmetric positive definite).
     pub fn capture_damping(&mut self) {
         self.damping = self.values.clone();
+    }
+
+    /// Estimates the conditioning of the initial tangent (the one [`Self::capture_damping`] kept, still
+    /// factorised): the condition number of the Jacobi-scaled matrix `S = D^{-½} K D^{-½}` (`D` the diagonal,
+    /// which removes the units of the equations), from Gershgorin's bound on its largest eigenvalue and
+    /// [`CONDITION_ITERATIONS`] steps of inverse iteration towards its smallest, and the softest mode
+    /// found (equation unknowns, scaled back to displacements). A zero or negative diagonal, or a solve that
+    /// is not finite, is a singular matrix (condition ∞). Nothing of the solver's state changes but the LU's
+    /// counters.
+    pub fn conditioning(&mut self) -> Result<Conditioning, NewtonFailure> {
+        let n = self.model.dofs.n_eq;
+        let pattern = &self.assembler.pattern;
+        let k = &self.damping;
+        let mut diag = vec![0.0; n];
+        for (e, d) in diag.iter_mut().enumerate() {
+            *d = pattern
+                .position(e as u32, e as u32)
+                .map_or(0.0, |p| k[p as usize]);
+        }
+        if let Some(e) = diag.iter().position(|d| d.is_nan() || *d <= 0.0) {
+            let mut mode = vec![0.0; n];
+            mode[e] = 1.0;
+            return Ok(Conditioning {
+                condition: f64::INFINITY,
+                mode,
+            });
+        }
+        let sqrt_d: Vec<f64> = diag.iter().map(|d| d.sqrt()).collect();
+        // Gershgorin: λ_max(S) ≤ max_i Σ_j |K_ij| / √(D_i D_j)
+        let mut rows = vec![0.0; n];
+        for col in 0..n {
+            for p in pattern.col_ptr[col] as usize..pattern.col_ptr[col + 1] as usize {
+                let row = pattern.row_idx[p] as usize;
+                rows[row] += k[p].abs() / (sqrt_d[row] * sqrt_d[col]);
+            }
+        }
+        let upper = rows.iter().fold(0.0f64, |m, r| m.max(*r));
+        // inverse iteration on S: S y = x ⇔ K z = D^{½} x, y = D^{½} z
+        let mut x = vec![1.0 / (n as f64).sqrt(); n];
+        let mut kz = vec![0.0; n];
+        let mut lowest = f64::INFINITY;
+        for _ in 0..CONDITION_ITERATIONS {
+            let mut z: Vec<f64> = x.iter().zip(&sqrt_d).map(|(x, d)| x * d).collect();
+            self.lu.solve_in_place(&mut z, 1)?;
+            let mut y: Vec<f64> = z.iter().zip(&sqrt_d).map(|(z, d)| z * d).collect();
+            let ny = norm(&y);
+            if !ny.is_finite() || ny == 0.0 {
+                return Ok(Conditioning {
+                    condition: f64::INFINITY,
+                    mode: x.iter().zip(&sqrt_d).map(|(x, d)| x / d).collect(),
+                });
+            }
+            y.iter_mut().for_each(|v| *v /= ny);
+            x = y;
+            // Rayleigh quotient xᵀ S x = vᵀ K v with v = D^{-½} x
+            let v: Vec<f64> = x.iter().zip(&sqrt_d).map(|(x, d)| x / d).collect();
+            pattern.mul_vec(k, &v, &mut kz);
+            lowest = dot(&v, &kz);
+        }
+        let condition = if lowest > 0.0 {
+            upper / lowest
+        } else {
+            f64::INFINITY
+        };
+        Ok(Conditioning {
+            condition,
+            mode: x.iter().zip(&sqrt_d).map(|(x, d)| x / d).collect(),
+        })
     }
 
     /// The damping force `γ C (a − a₀)` (N per equation) of the relaxation at unknowns `a`; empty without one.

@@ -15,6 +15,7 @@
 
 use super::control::{Constraint, Mode};
 use super::newton::{norm, Converged, NewtonFailure, NewtonSettings, Relaxation, State, System};
+use super::singular::{diagnose, Diagnosis};
 use crate::case::{ControlMode, ControlSpec, StopSpec};
 use crate::cracks::{
     centroid_of, crack_counts, interface_cracked, interface_midpoint, interface_mode, loading_axis,
@@ -468,6 +469,9 @@ struct Runner<'m, 'o> {
     /// Relaxations in a row that ended where they started ([`RELAX_MAX_IN_A_ROW`]).
     relaxations_in_a_row: usize,
     relaxation_steps: Vec<usize>,
+    /// The conditioning of the initial tangent, kept when it is poor enough to explain a failure
+    /// ([`crate::solver::singular::CONDITION_WARNED`]).
+    diagnosis: Option<Diagnosis>,
 }
 
 /// A relaxation in progress ([`RELAX_AFTER_ATTEMPTS`]).
@@ -627,6 +631,7 @@ impl<'m, 'o> Runner<'m, 'o> {
             relax: None,
             relaxations_in_a_row: 0,
             relaxation_steps: Vec::new(),
+            diagnosis: None,
             rescue_basis: None,
             steps_without_progress: 0,
             last_inelastic: vec![[Vector2::zeros(); 2]; model.mesh.interfaces.len()],
@@ -692,6 +697,20 @@ impl<'m, 'o> Runner<'m, 'o> {
             .system
             .reference_response(&self.committed, &mut probe)?;
         self.system.capture_damping();
+        let diagnosis = diagnose(&mut self.system)?;
+        if std::env::var_os("CZFEM_DEBUG_CONDITION").is_some() {
+            eprintln!(
+                "condition {:.3e}: {}",
+                diagnosis.condition, diagnosis.description
+            );
+        }
+        if diagnosis.refused() {
+            return Err(PathError::Config(format!(
+                "{}. No solution of this system can be trusted: fix the model before running it",
+                diagnosis.description
+            )));
+        }
+        self.diagnosis = diagnosis.suspect().then_some(diagnosis);
         self.system
             .evaluate(&self.committed, &mut self.state, false)?;
         self.ledger.u = self.system.u_full.clone();
@@ -795,10 +814,14 @@ impl<'m, 'o> Runner<'m, 'o> {
             attempts += 1;
             if attempts > 4 * (self.ctl.max_cutbacks + 1) + 12 {
                 let last_load = self.last_load();
+                let why = self
+                    .diagnosis
+                    .as_ref()
+                    .map_or(String::new(), |d| format!("; {}", d.description));
                 return Ok((
                     format!(
                         "stopped: step {step} could not be completed by any control mode after {} attempts \
-                         (λ = {:.6e}, load {:.6e} N)",
+                         (λ = {:.6e}, load {:.6e} N){why}",
                         attempts - 1,
                         self.state.lambda,
                         last_load
@@ -1249,12 +1272,17 @@ impl<'m, 'o> Runner<'m, 'o> {
                     }
                     if step_cuts > self.ctl.max_cutbacks {
                         let last_load = self.last_load();
-                        let hint = if plan.mode == Mode::Load {
-                            "; load control cannot pass a limit point: use mode = \"auto\" or \"indirect\""
+                        let hint = if let Some(d) = &self.diagnosis {
+                            format!(
+                                "; {} (this, not a limit point, is the likely cause)",
+                                d.description
+                            )
+                        } else if plan.mode == Mode::Load {
+                            "; load control cannot pass a limit point: use mode = \"auto\" or \"indirect\"".into()
                         } else if plan.mode == Mode::Displacement {
-                            "; displacement control cannot pass a snap-back: use mode = \"auto\" or \"indirect\""
+                            "; displacement control cannot pass a snap-back: use mode = \"auto\" or \"indirect\"".into()
                         } else {
-                            ""
+                            String::new()
                         };
                         return Ok((
                             format!(
