@@ -91,6 +91,9 @@ pub struct Case {
     /// Case-specific quantities reported in `summary.json`.
     #[serde(default)]
     pub report: ReportSpec,
+    /// `[blocks]`: a block structure cut out of the specimen, interfaces on block boundaries (src/blocks/).
+    #[serde(default)]
+    pub blocks: Option<crate::blocks::BlocksSpec>,
     /// Folder of the case file (set on loading; paths are relative to it).
     #[serde(skip)]
     pub dir: PathBuf,
@@ -945,6 +948,10 @@ impl Case {
         }
         if self.stop.max_steps == 0 {
             return Err(self.invalid("stop.max_steps", "must be at least 1"));
+        }
+        if let Some(b) = &self.blocks {
+            b.validate()
+                .map_err(|(key, message)| self.invalid(key, message))?;
         }
         Ok(())
     }

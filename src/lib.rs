@@ -10,6 +10,7 @@
 pub mod analytical;
 pub mod assembly;
 pub mod bench;
+pub mod blocks;
 pub mod case;
 pub mod cracks;
 pub mod element;

@@ -346,7 +346,7 @@ pub fn build_model(case: &Case, mesh: LacedMesh) -> Result<Model, CaseError> {
         .iter()
         .map(|&r| region_material[r])
         .collect();
-    let triangle_young_factor = young_factors(case, &materials, &triangle_material)?;
+    let mut triangle_young_factor = young_factors(case, &materials, &triangle_material)?;
 
     // Interface laws.
     let mut warnings = Vec::new();
@@ -355,7 +355,7 @@ pub fn build_model(case: &Case, mesh: LacedMesh) -> Result<Model, CaseError> {
         .iter()
         .map(|i| InterfaceFrame::new(mesh.coords[i.nodes[0]], mesh.coords[i.nodes[1]]))
         .collect();
-    let laws = interface_laws(
+    let mut laws = interface_laws(
         case,
         &mesh,
         &triangle_material,
@@ -363,6 +363,7 @@ pub fn build_model(case: &Case, mesh: LacedMesh) -> Result<Model, CaseError> {
         &frames,
         &mut warnings,
     )?;
+    crate::blocks::hetero::apply(case, &mesh, &mut triangle_young_factor, &mut laws)?;
     let stiffness_report = stiffness_report(&laws, &frames, &mesh, &triangle_material, &materials);
 
     // DOFs: supports, then platens, then free numbering.
@@ -851,7 +852,7 @@ fn interface_laws(
 }
 
 /// A lognormal sampler of mean 1 and coefficient of variation `cov` > 0.
-fn unit_mean_lognormal(cov: f64) -> Result<LogNormal<f64>, rand_distr::NormalError> {
+pub(crate) fn unit_mean_lognormal(cov: f64) -> Result<LogNormal<f64>, rand_distr::NormalError> {
     let s2 = (1.0 + cov * cov).ln();
     LogNormal::new(-0.5 * s2, s2.sqrt())
 }

@@ -65,6 +65,9 @@ pub fn load_mesh(case: &Case, size: Option<f64>, seed: Option<u64>) -> Result<Me
             )
             .into());
     }
+    if let Some(blocks) = &case.blocks {
+        return Ok(crate::blocks::block_mesh(case, blocks, size, seed)?.mesh);
+    }
     let is_geo = path.extension().is_some_and(|e| e == "geo");
     let (size, seed) = (size.or(case.mesh.size), seed.or(case.mesh.seed));
     if is_geo {
