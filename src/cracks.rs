@@ -73,6 +73,15 @@ pub fn interface_mode(model: &Model, i: usize, q: &[GbkState; 2]) -> f64 {
     }
 }
 
+/// Softening interfaces (κ > 0, cracked ones included) split by dominant mode, `(tension, shear)`, from the
+/// mode codes of [`interface_mode`]: positive codes are tension-dominated (κ_n ≥ κ_s), negative ones
+/// shear-dominated. Their sum is the softening count of the same state.
+pub fn softening_split(modes: &[f64]) -> (usize, usize) {
+    let tension = modes.iter().filter(|&&m| m > 0.0).count();
+    let shear = modes.iter().filter(|&&m| m < 0.0).count();
+    (tension, shear)
+}
+
 /// Mean midpoint (m) of the interfaces `ids`.
 pub fn centroid_of(model: &Model, ids: &[usize]) -> [f64; 2] {
     let mut c = [0.0; 2];
@@ -270,5 +279,13 @@ mod tests {
         cracked[edge(&mesh, 6, 10)] = true;
         let c = main_crack(&mesh, &cracked, 1).unwrap();
         assert_eq!((c.interfaces, c.from_m, c.to_m), (5, 0.0, 3.0));
+    }
+
+    #[test]
+    fn softening_split_counts_softening_and_cracked_codes_by_sign() {
+        // intact, softening tension, softening shear, cracked tension, cracked shear, softening tension
+        let modes = [0.0, 1.0, -1.0, 2.0, -2.0, 1.0];
+        assert_eq!(softening_split(&modes), (3, 2));
+        assert_eq!(softening_split(&[]), (0, 0));
     }
 }
