@@ -91,6 +91,9 @@ pub struct Case {
     /// Case-specific quantities reported in `summary.json`.
     #[serde(default)]
     pub report: ReportSpec,
+    /// `[blocks]`: a block structure cut out of the specimen, interfaces on block boundaries (src/blocks/).
+    #[serde(default)]
+    pub blocks: Option<crate::blocks::BlocksSpec>,
     /// Folder of the case file (set on loading; paths are relative to it).
     #[serde(skip)]
     pub dir: PathBuf,
@@ -665,6 +668,15 @@ pub struct ReportSpec {
 }
 
 impl Case {
+    /// The bounds of meshing a case's `.geo` (`[mesh] max_triangles`, `gmsh_timeout`).
+    pub fn gmsh_limits(&self) -> crate::mesh::gmsh::GmshLimits {
+        let d = crate::mesh::gmsh::GmshLimits::default();
+        crate::mesh::gmsh::GmshLimits {
+            max_triangles: self.mesh.max_triangles.unwrap_or(d.max_triangles),
+            timeout_s: self.mesh.gmsh_timeout.unwrap_or(d.timeout_s),
+        }
+    }
+
     /// Reads and validates a case file.
     pub fn load(path: &Path) -> Result<Case, CaseError> {
         let text = crate::fsio::read_text_bounded(path, crate::fsio::MAX_TEXT_BYTES, "a case file")
@@ -1022,6 +1034,10 @@ impl Case {
         }
         if self.stop.max_steps == 0 {
             return Err(self.invalid("stop.max_steps", "must be at least 1"));
+        }
+        if let Some(b) = &self.blocks {
+            b.validate()
+                .map_err(|(key, message)| self.invalid(key, message))?;
         }
         Ok(())
     }

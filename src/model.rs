@@ -408,6 +408,7 @@ fn triangle_materials(
         .triangle_region
         .iter()
         .map(|&r| region_material[r])
+<<<<<<< HEAD
         .collect())
 }
 
@@ -426,6 +427,28 @@ fn group<'m>(
         )
     })
 }
+=======
+        .collect();
+    let mut triangle_young_factor = young_factors(case, &materials, &triangle_material)?;
+
+    // Interface laws.
+    let mut warnings = Vec::new();
+    let frames: Vec<InterfaceFrame> = mesh
+        .interfaces
+        .iter()
+        .map(|i| InterfaceFrame::new(mesh.coords[i.nodes[0]], mesh.coords[i.nodes[1]]))
+        .collect();
+    let mut laws = interface_laws(
+        case,
+        &mesh,
+        &triangle_material,
+        &materials,
+        &frames,
+        &mut warnings,
+    )?;
+    crate::blocks::hetero::apply(case, &mesh, &mut triangle_young_factor, &mut laws)?;
+    let stiffness_report = stiffness_report(&laws, &frames, &mesh, &triangle_material, &materials);
+>>>>>>> blocks
 
 /// A node group: a physical curve or point (every copy), or a region (every copy in its triangles).
 fn nodes_of(case: &Case, mesh: &LacedMesh, key: &str, name: &str) -> Result<Vec<usize>, CaseError> {
@@ -938,7 +961,7 @@ fn interface_laws(
 }
 
 /// A lognormal sampler of mean 1 and coefficient of variation `cov` > 0.
-fn unit_mean_lognormal(cov: f64) -> Result<LogNormal<f64>, rand_distr::NormalError> {
+pub(crate) fn unit_mean_lognormal(cov: f64) -> Result<LogNormal<f64>, rand_distr::NormalError> {
     let s2 = (1.0 + cov * cov).ln();
     LogNormal::new(-0.5 * s2, s2.sqrt())
 }

@@ -80,14 +80,6 @@ fn input_file(case: &Case, key: &str, path: &Path, hint: &str) -> Result<(), Err
     }
 }
 
-/// The bounds of meshing a case's `.geo` (`[mesh] max_triangles`, `gmsh_timeout`).
-pub fn gmsh_limits(case: &Case) -> mesh::gmsh::GmshLimits {
-    let d = mesh::gmsh::GmshLimits::default();
-    mesh::gmsh::GmshLimits {
-        max_triangles: case.mesh.max_triangles.unwrap_or(d.max_triangles),
-        timeout_s: case.mesh.gmsh_timeout.unwrap_or(d.timeout_s),
-    }
-}
 
 /// The mesh of a case. `size`/`seed` (command line) override the case; a `.msh` case meshed at another size
 /// uses the `.geo` of the same name beside it.
@@ -99,9 +91,12 @@ pub fn load_mesh(case: &Case, size: Option<f64>, seed: Option<u64>) -> Result<Me
         &path,
         " (the path is relative to the case file's folder)",
     )?;
+    if let Some(blocks) = &case.blocks {
+        return Ok(crate::blocks::block_mesh(case, blocks, size, seed)?.mesh);
+    }
     let is_geo = path.extension().is_some_and(|e| e == "geo");
     let (size, seed) = (size.or(case.mesh.size), seed.or(case.mesh.seed));
-    let limits = gmsh_limits(case);
+    let limits = case.gmsh_limits();
     if is_geo {
         return Ok(mesh::gmsh::mesh_geo_limited(&path, size, seed, &limits)?);
     }
