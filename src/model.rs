@@ -300,7 +300,7 @@ pub fn insert_rule(spec: &InsertSpec) -> InsertRule {
 pub fn build_model(case: &Case, mesh: LacedMesh) -> Result<Model, CaseError> {
     let materials = bulk_materials(case);
     let triangle_material = triangle_materials(case, &mesh, &materials)?;
-    let triangle_young_factor = young_factors(case, &materials, &triangle_material)?;
+    let mut triangle_young_factor = young_factors(case, &materials, &triangle_material)?;
 
     // Interface laws.
     let mut warnings = Vec::new();
@@ -309,7 +309,7 @@ pub fn build_model(case: &Case, mesh: LacedMesh) -> Result<Model, CaseError> {
         .iter()
         .map(|i| InterfaceFrame::new(mesh.coords[i.nodes[0]], mesh.coords[i.nodes[1]]))
         .collect();
-    let laws = interface_laws(
+    let mut laws = interface_laws(
         case,
         &mesh,
         &triangle_material,
@@ -317,6 +317,7 @@ pub fn build_model(case: &Case, mesh: LacedMesh) -> Result<Model, CaseError> {
         &frames,
         &mut warnings,
     )?;
+    crate::blocks::hetero::apply(case, &mesh, &mut triangle_young_factor, &mut laws)?;
     let stiffness_report = stiffness_report(&laws, &frames, &mesh, &triangle_material, &materials);
 
     // DOFs: supports, then platens, then free numbering.
@@ -408,7 +409,6 @@ fn triangle_materials(
         .triangle_region
         .iter()
         .map(|&r| region_material[r])
-<<<<<<< HEAD
         .collect())
 }
 
@@ -427,28 +427,6 @@ fn group<'m>(
         )
     })
 }
-=======
-        .collect();
-    let mut triangle_young_factor = young_factors(case, &materials, &triangle_material)?;
-
-    // Interface laws.
-    let mut warnings = Vec::new();
-    let frames: Vec<InterfaceFrame> = mesh
-        .interfaces
-        .iter()
-        .map(|i| InterfaceFrame::new(mesh.coords[i.nodes[0]], mesh.coords[i.nodes[1]]))
-        .collect();
-    let mut laws = interface_laws(
-        case,
-        &mesh,
-        &triangle_material,
-        &materials,
-        &frames,
-        &mut warnings,
-    )?;
-    crate::blocks::hetero::apply(case, &mesh, &mut triangle_young_factor, &mut laws)?;
-    let stiffness_report = stiffness_report(&laws, &frames, &mesh, &triangle_material, &materials);
->>>>>>> blocks
 
 /// A node group: a physical curve or point (every copy), or a region (every copy in its triangles).
 fn nodes_of(case: &Case, mesh: &LacedMesh, key: &str, name: &str) -> Result<Vec<usize>, CaseError> {

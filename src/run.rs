@@ -80,7 +80,6 @@ fn input_file(case: &Case, key: &str, path: &Path, hint: &str) -> Result<(), Err
     }
 }
 
-
 /// The mesh of a case. `size`/`seed` (command line) override the case; a `.msh` case meshed at another size
 /// uses the `.geo` of the same name beside it.
 pub fn load_mesh(case: &Case, size: Option<f64>, seed: Option<u64>) -> Result<Mesh, Error> {

@@ -106,13 +106,15 @@ pub fn block_mesh(
         ));
     }
     let geo_path = specimen_geo(case)?;
-    let text = crate::fsio::read_text_bounded(&geo_path, crate::fsio::MAX_TEXT_BYTES, "specimen .geo")
-        .map_err(|e| bad("blocks", e.to_string()))?;
+    let text =
+        crate::fsio::read_text_bounded(&geo_path, crate::fsio::MAX_TEXT_BYTES, "specimen .geo")
+            .map_err(|e| bad("blocks", e.to_string()))?;
     let gmsh = |e: crate::mesh::MeshError| bad("blocks", e.to_string());
     let limits = case.gmsh_limits();
     let h1 = h.min(0.25 * d);
-    let specimen = Specimen::from_mesh(&mesh_geo_limited(&geo_path, Some(h1), None, &limits).map_err(gmsh)?)
-        .map_err(|m| bad("blocks", m))?;
+    let specimen =
+        Specimen::from_mesh(&mesh_geo_limited(&geo_path, Some(h1), None, &limits).map_err(gmsh)?)
+            .map_err(|m| bad("blocks", m))?;
     let n = voronoi::block_count(specimen.area, d);
     if n < 4 {
         return Err(bad(
@@ -149,14 +151,16 @@ pub fn block_mesh(
             // side rescaled by the square root of the count ratio (gmsh's triangles come out smaller than
             // equilateral ones of its size), at most three times, until the count is within 5 %
             let mut side = d * (std::f64::consts::PI / 3f64.sqrt()).sqrt();
-            let mut tri = mesh_geo_limited(&geo_path, Some(side), Some(spec.seed), &limits).map_err(gmsh)?;
+            let mut tri =
+                mesh_geo_limited(&geo_path, Some(side), Some(spec.seed), &limits).map_err(gmsh)?;
             for _ in 0..3 {
                 let ratio = tri.triangles.len() as f64 / n as f64;
                 if (ratio - 1.0).abs() <= 0.05 {
                     break;
                 }
                 side *= ratio.sqrt();
-                tri = mesh_geo_limited(&geo_path, Some(side), Some(spec.seed), &limits).map_err(gmsh)?;
+                tri = mesh_geo_limited(&geo_path, Some(side), Some(spec.seed), &limits)
+                    .map_err(gmsh)?;
             }
             let (pts, edges) = interior_edges(&tri);
             let polys = tri

@@ -61,7 +61,7 @@ fn describe(model: &Model, c: &Conditioning) -> String {
         "the stiffness matrix is singular (or ill-conditioned beyond the precision of doubles)"
             .to_string()
     };
-    let mut u = vec![0.0; 2 * model.nodes()];
+    let mut u = vec![0.0f64; 2 * model.nodes()];
     model.dofs.expand(&c.mode, &mut u);
     let (node, largest) = (0..model.nodes()).fold((0, 0.0f64), |(best, m), i| {
         let a = u[2 * i].hypot(u[2 * i + 1]);
