@@ -348,6 +348,10 @@ fn record_outcome(
     summary.cracked_tension_at_peak = outcome.counts_at_peak.0;
     summary.cracked_shear_at_peak = outcome.counts_at_peak.1;
     summary.softening_at_peak = outcome.counts_at_peak.2;
+    (
+        summary.softening_tension_at_peak,
+        summary.softening_shear_at_peak,
+    ) = writer.softening_split_at_peak();
     summary.first_softening = outcome.first_softening.clone();
     summary.first_full_crack = outcome.first_full_crack.clone();
     summary.mode_switches = outcome

@@ -86,6 +86,14 @@ pub struct RunWriter<'m> {
 }
 
 impl<'m> RunWriter<'m> {
+    /// The softening interfaces of the peak step split by dominant mode (tension, shear); (0, 0) before
+    /// any step.
+    pub fn softening_split_at_peak(&self) -> (usize, usize) {
+        self.peak
+            .as_ref()
+            .map_or((0, 0), |p| crate::cracks::softening_split(&p.modes))
+    }
+
     /// Prepares the output folder (it must exist) for `model`; every file written is claimed in `manifest`
     /// first.
     pub fn new(

@@ -81,6 +81,10 @@ pub struct Summary {
     pub cracked_tension_at_peak: usize,
     pub cracked_shear_at_peak: usize,
     pub softening_at_peak: usize,
+    /// Softening interfaces (κ > 0) at the peak whose inelastic jump is opening-dominated (Σκ_n ≥ Σκ_s)
+    /// and slip-dominated: `cracks::softening_split` of the peak step's modes.
+    pub softening_tension_at_peak: usize,
+    pub softening_shear_at_peak: usize,
     pub cracked_tension_final: usize,
     pub cracked_shear_final: usize,
     pub softening_final: usize,
