@@ -159,49 +159,28 @@ const T: f64 = 0.025;
 const P_HONDROS: f64 = 1e4;
 
 fn hondros_case(mesh: &str, insert: &str, pressure: f64) -> String {
-    format!(
-        r#"
-[mesh]
-{mesh}
-[analysis]
-type = "plane_stress"
-thickness = {T}
-[materials.rock]
-young = 5e9
-poisson = 0.25
-[materials.rock.cohesive]
-law = "elastic"
-stiffness = {{ alpha = 1e3 }}
-[regions]
-rock = "rock"
-[interfaces]
-insert = "{insert}"
-[[loads]]
-group = "top_jaw"
-type = "pressure"
-pressure = {pressure:e}
-[[loads]]
-group = "bottom_jaw"
-type = "pressure"
-pressure = {pressure:e}
-[[supports]]
-group = "left"
-y = 0.0
-[[supports]]
-group = "right"
-y = 0.0
-[[supports]]
-group = "top"
-x = 0.0
-[[supports]]
-group = "bottom"
-x = 0.0
-[control]
-mode = "load"
-load_steps = 1
-target_load_factor = 1.0
-"#
-    )
+    hondros_text(&root(), mesh, insert, pressure)
+}
+
+/// `cases/hondros_disc.toml` with its `[mesh]` table body, insertion rule and jaw pressure replaced: the
+/// shipped case is the one source of the Hondros disc for the tests and the validation figures.
+fn hondros_text(root: &std::path::Path, mesh: &str, insert: &str, pressure: f64) -> String {
+    let path = root.join("cases/hondros_disc.toml");
+    let shipped = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+    let mut case: toml::Table = shipped.parse().expect("cases/hondros_disc.toml is TOML");
+    let mesh: toml::Table = mesh.parse().expect("a [mesh] table body");
+    case.insert("mesh".into(), mesh.into());
+    let interfaces = case.get_mut("interfaces").and_then(|v| v.as_table_mut());
+    interfaces
+        .expect("an [interfaces] table")
+        .insert("insert".into(), insert.into());
+    let loads = case.get_mut("loads").and_then(|v| v.as_array_mut());
+    for load in loads.expect("[[loads]]") {
+        let load = load.as_table_mut().expect("a load table");
+        load.insert("pressure".into(), pressure.into());
+    }
+    toml::to_string(&case).expect("a TOML table serialises")
 }
 
 fn hondros_figures(out: &Path) -> Result<()> {

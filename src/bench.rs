@@ -36,40 +36,9 @@ const ROW_PREFIX: &str = "CZFEM_BENCH_ROW ";
 /// The `.geo` of the disc, embedded so the benchmark runs from any folder.
 const DISC_GEO: &str = include_str!("../meshes/brazilian_disc.geo");
 
-/// The case (that of `cases/brazilian_elastic.toml`; the mesh is given separately).
-const DISC_CASE: &str = r#"
-name = "bench_brazilian_elastic"
-[mesh]
-file = "disc.geo"
-[analysis]
-type = "plane_stress"
-thickness = 0.025
-[materials.rock]
-young = 5e9
-poisson = 0.25
-[materials.rock.cohesive]
-law = "elastic"
-stiffness = { alpha = 50 }
-[regions]
-rock = "rock"
-[interfaces]
-insert = "all"
-[[platens]]
-name = "jaw"
-group = "top_jaw"
-direction = "y"
-force = -1e4
-[[supports]]
-group = "bottom_jaw"
-y = 0.0
-[[supports]]
-group = "left"
-x = 0.0
-[control]
-mode = "load"
-load_steps = 1
-target_load_factor = 1.0
-"#;
+/// The case: the shipped `cases/brazilian_elastic.toml`, one source for the benchmark and the runs (the
+/// benchmark meshes the disc itself at each size; the case's `[mesh]` is not read).
+const DISC_CASE: &str = include_str!("../cases/brazilian_elastic.toml");
 
 /// Errors of the benchmark.
 #[derive(Debug, thiserror::Error)]
