@@ -73,28 +73,22 @@ fn figure(out: &Path, name: &str, title: &str, x: &str, series: Vec<Series>) -> 
     Ok(())
 }
 
-fn main() -> Result<()> {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let out = std::env::args()
-        .nth(1)
-        .map_or_else(|| root.join("docs/figures"), PathBuf::from);
-    std::fs::create_dir_all(&out)?;
-    let tmp = tempfile::tempdir()?;
-    let mut table = vec![
-        "| case | quantity | closed form | FE (1 element) | law point | rel. difference |"
-            .to_string(),
-        "|---|---|---|---|---|---|".to_string(),
-    ];
-    let mut row = |case: &str, what: &str, cf: f64, fe: f64, lp: f64| {
-        table.push(format!(
+/// The Markdown table of closed form, FE and law point printed at the end.
+struct Table(Vec<String>);
+
+impl Table {
+    fn row(&mut self, case: &str, what: &str, cf: f64, fe: f64, lp: f64) {
+        self.0.push(format!(
             "| {case} | {what} | {cf:.6e} | {fe:.6e} | {lp:.6e} | {:.1e} |",
             (fe - cf).abs() / cf.abs()
         ));
-    };
+    }
+}
 
-    // Mode I and Mode I with a cycle: σ against the opening
+/// Mode I and Mode I with a cycle: σ against the opening.
+fn mode_i(root: &Path, out: &Path, tmp: &Path, table: &mut Table) -> Result<()> {
     for stem in ["mode_i", "mode_i_cycles"] {
-        let (_, r, p) = run_case(&root, stem, tmp.path())?;
+        let (_, r, p) = run_case(root, stem, tmp)?;
         let fe = fe_curve(&r, |s| s.monitor_m);
         let rows: Vec<PathTarget> = r.outcome.records[1..]
             .iter()
@@ -104,7 +98,7 @@ fn main() -> Result<()> {
         let (peak, u_peak) = mode_i_peak(&p);
         let fe_peak = r.summary.peak_load_N / area(&r);
         let lp_peak = law.iter().map(|q| q.1 * 1e6).fold(f64::MIN, f64::max);
-        row(stem, "peak σ (Pa)", peak, fe_peak, lp_peak);
+        table.row(stem, "peak σ (Pa)", peak, fe_peak, lp_peak);
         if stem == "mode_i" {
             let w_lp = run_law_path(
                 &p,
@@ -115,7 +109,7 @@ fn main() -> Result<()> {
             )?
             .last()
             .map_or(0.0, |q| q.work);
-            row(
+            table.row(
                 stem,
                 "work to separation (J/m²)",
                 mode_i_work(&p),
@@ -124,7 +118,7 @@ fn main() -> Result<()> {
             );
         }
         figure(
-            &out,
+            out,
             stem,
             &format!("{stem}: SR1, single interface"),
             "opening u_n (µm)",
@@ -139,15 +133,18 @@ fn main() -> Result<()> {
             ],
         )?;
     }
+    Ok(())
+}
 
-    // Mode II at three held normal stresses: τ against the slip
+/// Mode II at three held normal stresses: τ against the slip.
+fn mode_ii(root: &Path, out: &Path, tmp: &Path, table: &mut Table) -> Result<()> {
     let mut series = Vec::new();
     for stem in [
         "mode_ii_held_1.5MPa",
         "mode_ii_held_4.5MPa",
         "mode_ii_held_12MPa",
     ] {
-        let (case, r, p) = run_case(&root, stem, tmp.path())?;
+        let (case, r, p) = run_case(root, stem, tmp)?;
         let sn = case
             .loads
             .iter()
@@ -162,7 +159,7 @@ fn main() -> Result<()> {
         let law = law_curve(&p, rows, |q| (q.jump.y, q.traction.y.abs()))?;
         let tp = held_normal_peak(&p, sn);
         let lp_peak = law.iter().map(|q| q.1 * 1e6).fold(f64::MIN, f64::max);
-        row(
+        table.row(
             stem,
             "peak τ (Pa)",
             tp,
@@ -181,17 +178,20 @@ fn main() -> Result<()> {
         ));
     }
     figure(
-        &out,
+        out,
         "mode_ii",
         "Mode II at held normal stress: SR1, single interface",
         "slip u_s (µm)",
         series,
     )?;
+    Ok(())
+}
 
-    // Mixed mode: the platen force t·d / area against a
+/// Mixed mode: the platen force t·d / area against a.
+fn mixed(root: &Path, out: &Path, tmp: &Path, table: &mut Table) -> Result<()> {
     let mut series = Vec::new();
     for stem in ["mixed_15deg", "mixed_45deg", "mixed_75deg"] {
-        let (case, r, p) = run_case(&root, stem, tmp.path())?;
+        let (case, r, p) = run_case(root, stem, tmp)?;
         let d = case.platens[0]
             .direction
             .unit()
@@ -230,7 +230,7 @@ fn main() -> Result<()> {
             .context("first target not visited")?;
         let fe_first = r.outcome.records[i0].load_n / area(&r);
         let lp_first = law.get(i0).map_or(f64::NAN, |q| q.1 * 1e6);
-        row(stem, "t·d at first yield (Pa)", f_cf, fe_first, lp_first);
+        table.row(stem, "t·d at first yield (Pa)", f_cf, fe_first, lp_first);
         let deg = th.to_degrees().round();
         series.push(Series::new(format!("FE, {deg}°"), fe, Style::Markers));
         series.push(Series::new(format!("law point, {deg}°"), law, Style::Line));
@@ -241,17 +241,20 @@ fn main() -> Result<()> {
         ));
     }
     figure(
-        &out,
+        out,
         "mixed",
         "Proportional jump paths: SR1, single interface",
         "jump |u| along d (µm)",
         series,
     )?;
+    Ok(())
+}
 
-    // Inclined interface (θ = 50°): the uniaxial stress p = F / (L cos θ) against u_x
+/// Inclined interface (θ = 50°): the uniaxial stress p = F / (L cos θ) against u_x.
+fn inclined(root: &Path, out: &Path, tmp: &Path, table: &mut Table) -> Result<()> {
     let mut series = Vec::new();
     for stem in ["inclined_tension", "inclined_compression"] {
-        let (_, r, p) = run_case(&root, stem, tmp.path())?;
+        let (_, r, p) = run_case(root, stem, tmp)?;
         let n = r.model.frames[0].normal;
         let th = n[1].abs().atan2(n[0].abs());
         let tension = stem.ends_with("tension");
@@ -264,7 +267,7 @@ fn main() -> Result<()> {
             .iter()
             .map(|s| (sign * s.platen_disp_m * 1e6, sign * s.load_n / a * 1e-6))
             .collect();
-        row(
+        table.row(
             stem,
             "uniaxial peak p (Pa)",
             pk,
@@ -288,8 +291,26 @@ fn main() -> Result<()> {
     spec.series = series;
     spec.size = (900, 600);
     line_plot(&out.join("verification_inclined.png"), &spec)?;
+    Ok(())
+}
 
-    for line in table {
+fn main() -> Result<()> {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let out = std::env::args()
+        .nth(1)
+        .map_or_else(|| root.join("docs/figures"), PathBuf::from);
+    std::fs::create_dir_all(&out)?;
+    let tmp = tempfile::tempdir()?;
+    let mut table = Table(vec![
+        "| case | quantity | closed form | FE (1 element) | law point | rel. difference |"
+            .to_string(),
+        "|---|---|---|---|---|---|".to_string(),
+    ]);
+    mode_i(&root, &out, tmp.path(), &mut table)?;
+    mode_ii(&root, &out, tmp.path(), &mut table)?;
+    mixed(&root, &out, tmp.path(), &mut table)?;
+    inclined(&root, &out, tmp.path(), &mut table)?;
+    for line in table.0 {
         println!("{line}");
     }
     Ok(())
