@@ -212,48 +212,82 @@ fn hondros_figures(out: &Path) -> Result<()> {
             PALETTE[2],
         ),
     ];
-    /// Centroid samples of one diameter: (coordinate / R, σxx/σ0, σyy/σ0, largest component error / σ0).
-    type Samples = Vec<(f64, f64, f64, f64)>;
-    let mut data: Vec<(&str, f64, czfem::output::plot::RGBColor, Samples, Samples)> = Vec::new();
+    let mut data: Vec<HondrosRun> = Vec::new();
     for (label, h, mesh, insert, color) in runs {
         let solved = solve(&hondros_case(mesh, insert, disc.pressure()))
             .with_context(|| format!("Hondros disc, {label}"))?;
-        let (mut loaded, mut unloaded) = (Vec::new(), Vec::new());
-        for (t, s) in solved.stresses.iter().enumerate() {
-            let c = centroid(&solved.model, t);
-            let (near_loaded, near_unloaded) = (c[0].abs() < 2e-3, c[1].abs() < 2e-3);
-            if !(near_loaded || near_unloaded) {
-                continue;
-            }
-            let exact = disc.field(c[0], c[1])?;
-            let e = (s[0] - exact.0)
-                .abs()
-                .max((s[1] - exact.1).abs())
-                .max((s[2] - exact.2).abs())
-                / s0;
-            // Values are drawn from a strip of half the element size (smooth lines); errors from 2 mm.
-            if near_loaded {
-                loaded.push((c[1] / R, s[0] / s0, s[1] / s0, e, c[0].abs() < 0.5 * h));
-            }
-            if near_unloaded {
-                unloaded.push((c[0] / R, s[0] / s0, s[1] / s0, e, c[1].abs() < 0.5 * h));
-            }
-        }
-        let finish = |mut v: Vec<(f64, f64, f64, f64, bool)>| -> (Samples, Samples) {
-            v.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let all = v.iter().map(|p| (p.0, p.1, p.2, p.3)).collect();
-            let narrow = v
-                .iter()
-                .filter(|p| p.4)
-                .map(|p| (p.0, p.1, p.2, p.3))
-                .collect();
-            (narrow, all)
-        };
-        let (loaded_narrow, loaded_all) = finish(loaded);
-        let (unloaded_narrow, unloaded_all) = finish(unloaded);
+        let [(loaded_narrow, unloaded_narrow), (loaded_all, unloaded_all)] =
+            diameter_samples(&disc, &solved, h, s0)?;
         data.push((label, h, color, loaded_narrow, unloaded_narrow));
         data.push((label, h, color, loaded_all, unloaded_all));
     }
+    hondros_stress_figures(out, &disc, s0, &data)?;
+    hondros_error_figures(out, &data)
+}
+
+/// Centroid samples of one diameter: (coordinate / R, σxx/σ0, σyy/σ0, largest component error / σ0).
+type Samples = Vec<(f64, f64, f64, f64)>;
+
+/// One run of the Hondros disc: label, nominal h, colour, samples of the loaded and the unloaded diameter.
+type HondrosRun<'a> = (
+    &'a str,
+    f64,
+    czfem::output::plot::RGBColor,
+    Samples,
+    Samples,
+);
+
+/// Samples of the loaded and the unloaded diameter of one solved disc (element size `h`, splitting stress
+/// `s0`): first from a strip of half the element size (values), then from 2 mm (errors).
+fn diameter_samples(
+    disc: &HondrosDisc,
+    solved: &Solved,
+    h: f64,
+    s0: f64,
+) -> Result<[(Samples, Samples); 2]> {
+    let (mut loaded, mut unloaded) = (Vec::new(), Vec::new());
+    for (t, s) in solved.stresses.iter().enumerate() {
+        let c = centroid(&solved.model, t);
+        let (near_loaded, near_unloaded) = (c[0].abs() < 2e-3, c[1].abs() < 2e-3);
+        if !(near_loaded || near_unloaded) {
+            continue;
+        }
+        let exact = disc.field(c[0], c[1])?;
+        let e = (s[0] - exact.0)
+            .abs()
+            .max((s[1] - exact.1).abs())
+            .max((s[2] - exact.2).abs())
+            / s0;
+        // Values are drawn from a strip of half the element size (smooth lines); errors from 2 mm.
+        if near_loaded {
+            loaded.push((c[1] / R, s[0] / s0, s[1] / s0, e, c[0].abs() < 0.5 * h));
+        }
+        if near_unloaded {
+            unloaded.push((c[0] / R, s[0] / s0, s[1] / s0, e, c[1].abs() < 0.5 * h));
+        }
+    }
+    let finish = |mut v: Vec<(f64, f64, f64, f64, bool)>| -> (Samples, Samples) {
+        v.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let all = v.iter().map(|p| (p.0, p.1, p.2, p.3)).collect();
+        let narrow = v
+            .iter()
+            .filter(|p| p.4)
+            .map(|p| (p.0, p.1, p.2, p.3))
+            .collect();
+        (narrow, all)
+    };
+    let (loaded_narrow, loaded_all) = finish(loaded);
+    let (unloaded_narrow, unloaded_all) = finish(unloaded);
+    Ok([(loaded_narrow, unloaded_narrow), (loaded_all, unloaded_all)])
+}
+
+/// σxx and σyy along both diameters against the closed form.
+fn hondros_stress_figures(
+    out: &Path,
+    disc: &HondrosDisc,
+    s0: f64,
+    data: &[HondrosRun],
+) -> Result<()> {
     let n = 801;
     let closed = |f: &dyn Fn(f64) -> Result<(f64, f64)>| -> Result<Vec<(f64, f64, f64)>> {
         (0..n)
@@ -318,6 +352,11 @@ fn hondros_figures(out: &Path) -> Result<()> {
         line_plot(&path, &spec)?;
         println!("wrote {}", path.display());
     }
+    Ok(())
+}
+
+/// The stress error along both diameters.
+fn hondros_error_figures(out: &Path, data: &[HondrosRun]) -> Result<()> {
     for (file, title, axis, pick, x_range) in [
         (
             "hondros_loaded_diameter_error.png",
