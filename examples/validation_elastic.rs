@@ -601,7 +601,17 @@ fn fenicsx_figures(out: &Path) -> Result<()> {
     line_plot(&path, &difference)?;
     println!("wrote {}", path.display());
 
-    // Stiffness ratio against α.
+    fenicsx_compliance_figure(out, &p1, p1_reaction, reference_ratio)
+}
+
+/// The stiffness ratio K_laced/K_P1 against α: czfem, the FEniCSx DG points `reference_ratio`, the estimate
+/// and the first-order prediction from the P1 field.
+fn fenicsx_compliance_figure(
+    out: &Path,
+    p1: &Solved,
+    p1_reaction: f64,
+    reference_ratio: Vec<(f64, f64)>,
+) -> Result<()> {
     let alphas = [
         10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0, 2000.0, 5000.0, 1e4,
     ];
@@ -612,7 +622,7 @@ fn fenicsx_figures(out: &Path) -> Result<()> {
         let ratio = jaw_reaction(&s)? / p1_reaction;
         measured.push((alpha, ratio));
         if first_order_c.is_none() {
-            first_order_c = Some(first_order_compliance(&s.model, &p1)? * alpha);
+            first_order_c = Some(first_order_compliance(&s.model, p1)? * alpha);
         }
         println!(
             "α = {alpha}: K_laced/K_P1 = {ratio:.8}, compliance × α = {:.4}",
