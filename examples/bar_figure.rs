@@ -119,6 +119,89 @@ fn row(r: &Run) -> String {
     )
 }
 
+/// The figure: the computed paths of the snap-back and the no-snap-back bar over their closed forms, where
+/// load and displacement control stop, and the relaxation steps.
+fn figure(
+    out: &Path,
+    [(snap, bar_snap), (nosnap, bar_nosnap)]: [(&Run, &CohesiveBar); 2],
+    stops: &[Run],
+    relaxed: &Run,
+) -> Result<()> {
+    let grey = RGBColor(120, 120, 120);
+    let blue = RGBColor(31, 119, 180);
+    let red = RGBColor(214, 39, 40);
+    let green = RGBColor(44, 160, 44);
+    let black = RGBColor(0, 0, 0);
+    let purple = RGBColor(148, 103, 189);
+    let mut spec = PlotSpec::new(
+        "Bar with one cohesive crack (linear softening): closed form and czfem",
+        "end displacement u (µm)",
+        "end force F (kN)",
+    );
+    let stop_points: Vec<(f64, f64)> = stops
+        .iter()
+        .filter_map(|r| r.outcome.records.last())
+        .map(|x| (x.platen_disp_m, x.load_n))
+        .collect();
+    // Computed points thinned to every 8th step (plus the peak) so that the closed form, drawn on top, shows.
+    let thin = |r: &Run| {
+        let pts = computed(r);
+        let peak = r.outcome.peak_step;
+        pts.into_iter()
+            .enumerate()
+            .filter(|(i, _)| i % 8 == 0 || *i == peak)
+            .map(|(_, p)| p)
+            .collect::<Vec<_>>()
+    };
+    spec.series = vec![
+        Series::new(
+            "czfem auto, GfI = 20 J/m²: load → indirect (opening) → dissipation control",
+            thin(snap),
+            Style::Markers,
+        )
+        .with_color(red),
+        Series::new("czfem auto, GfI = 200 J/m²", thin(nosnap), Style::Markers).with_color(green),
+        Series::new(
+            "closed form, GfI = 200 J/m² (no snap-back)",
+            scaled(bar_nosnap.curve(400)),
+            Style::Line,
+        )
+        .with_color(grey),
+        Series::new(
+            "closed form, GfI = 20 J/m², L > 2E GfI/σt0² (snap-back)",
+            scaled(bar_snap.curve(400)),
+            Style::Line,
+        )
+        .with_color(blue),
+        Series::new(
+            "load and displacement control stop here (GfI = 20 J/m²)",
+            scaled(stop_points),
+            Style::Markers,
+        )
+        .with_color(black),
+        Series::new(
+            "displacement control + relaxation: snaps at the held u (damped, not equilibria)",
+            scaled(
+                relaxed
+                    .outcome
+                    .records
+                    .iter()
+                    .filter(|x| x.is_relaxation())
+                    .map(|x| (x.platen_disp_m, x.load_n)),
+            ),
+            Style::Markers,
+        )
+        .with_color(purple),
+    ];
+    spec.legend = LegendPosition::UpperRight;
+    spec.x_range = Some((0.0, 210.0));
+    spec.y_range = Some((0.0, 46.0));
+    let path = out.join("bar_snapback.png");
+    line_plot(&path, &spec)?;
+    println!("wrote {}", path.display());
+    Ok(())
+}
+
 fn main() -> Result<()> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let out = std::env::args()
@@ -167,79 +250,12 @@ fn main() -> Result<()> {
     )?;
     let multi = run("multi_crack, auto", &load(&root, "multi_crack.toml", &[])?)?;
 
-    // The figure.
-    let grey = RGBColor(120, 120, 120);
-    let blue = RGBColor(31, 119, 180);
-    let red = RGBColor(214, 39, 40);
-    let green = RGBColor(44, 160, 44);
-    let black = RGBColor(0, 0, 0);
-    let purple = RGBColor(148, 103, 189);
-    let mut spec = PlotSpec::new(
-        "Bar with one cohesive crack (linear softening): closed form and czfem",
-        "end displacement u (µm)",
-        "end force F (kN)",
-    );
-    let stop_points: Vec<(f64, f64)> = stops
-        .iter()
-        .filter_map(|r| r.outcome.records.last())
-        .map(|x| (x.platen_disp_m, x.load_n))
-        .collect();
-    // Computed points thinned to every 8th step (plus the peak) so that the closed form, drawn on top, shows.
-    let thin = |r: &Run| {
-        let pts = computed(r);
-        let peak = r.outcome.peak_step;
-        pts.into_iter()
-            .enumerate()
-            .filter(|(i, _)| i % 8 == 0 || *i == peak)
-            .map(|(_, p)| p)
-            .collect::<Vec<_>>()
-    };
-    spec.series = vec![
-        Series::new(
-            "czfem auto, GfI = 20 J/m²: load → indirect (opening) → dissipation control",
-            thin(&snap),
-            Style::Markers,
-        )
-        .with_color(red),
-        Series::new("czfem auto, GfI = 200 J/m²", thin(&nosnap), Style::Markers).with_color(green),
-        Series::new(
-            "closed form, GfI = 200 J/m² (no snap-back)",
-            scaled(bar_nosnap.curve(400)),
-            Style::Line,
-        )
-        .with_color(grey),
-        Series::new(
-            "closed form, GfI = 20 J/m², L > 2E GfI/σt0² (snap-back)",
-            scaled(bar_snap.curve(400)),
-            Style::Line,
-        )
-        .with_color(blue),
-        Series::new(
-            "load and displacement control stop here (GfI = 20 J/m²)",
-            scaled(stop_points),
-            Style::Markers,
-        )
-        .with_color(black),
-        Series::new(
-            "displacement control + relaxation: snaps at the held u (damped, not equilibria)",
-            scaled(
-                relaxed
-                    .outcome
-                    .records
-                    .iter()
-                    .filter(|x| x.is_relaxation())
-                    .map(|x| (x.platen_disp_m, x.load_n)),
-            ),
-            Style::Markers,
-        )
-        .with_color(purple),
-    ];
-    spec.legend = LegendPosition::UpperRight;
-    spec.x_range = Some((0.0, 210.0));
-    spec.y_range = Some((0.0, 46.0));
-    let path = out.join("bar_snapback.png");
-    line_plot(&path, &spec)?;
-    println!("wrote {}", path.display());
+    figure(
+        &out,
+        [(&snap, &bar_snap), (&nosnap, &bar_nosnap)],
+        &stops,
+        &relaxed,
+    )?;
 
     // Errors against the closed form and the table.
     for (r, bar) in [(&snap, &bar_snap), (&nosnap, &bar_nosnap)] {
