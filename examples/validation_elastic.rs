@@ -159,49 +159,28 @@ const T: f64 = 0.025;
 const P_HONDROS: f64 = 1e4;
 
 fn hondros_case(mesh: &str, insert: &str, pressure: f64) -> String {
-    format!(
-        r#"
-[mesh]
-{mesh}
-[analysis]
-type = "plane_stress"
-thickness = {T}
-[materials.rock]
-young = 5e9
-poisson = 0.25
-[materials.rock.cohesive]
-law = "elastic"
-stiffness = {{ alpha = 1e3 }}
-[regions]
-rock = "rock"
-[interfaces]
-insert = "{insert}"
-[[loads]]
-group = "top_jaw"
-type = "pressure"
-pressure = {pressure:e}
-[[loads]]
-group = "bottom_jaw"
-type = "pressure"
-pressure = {pressure:e}
-[[supports]]
-group = "left"
-y = 0.0
-[[supports]]
-group = "right"
-y = 0.0
-[[supports]]
-group = "top"
-x = 0.0
-[[supports]]
-group = "bottom"
-x = 0.0
-[control]
-mode = "load"
-load_steps = 1
-target_load_factor = 1.0
-"#
-    )
+    hondros_text(&root(), mesh, insert, pressure)
+}
+
+/// `cases/hondros_disc.toml` with its `[mesh]` table body, insertion rule and jaw pressure replaced: the
+/// shipped case is the one source of the Hondros disc for the tests and the validation figures.
+fn hondros_text(root: &std::path::Path, mesh: &str, insert: &str, pressure: f64) -> String {
+    let path = root.join("cases/hondros_disc.toml");
+    let shipped = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+    let mut case: toml::Table = shipped.parse().expect("cases/hondros_disc.toml is TOML");
+    let mesh: toml::Table = mesh.parse().expect("a [mesh] table body");
+    case.insert("mesh".into(), mesh.into());
+    let interfaces = case.get_mut("interfaces").and_then(|v| v.as_table_mut());
+    interfaces
+        .expect("an [interfaces] table")
+        .insert("insert".into(), insert.into());
+    let loads = case.get_mut("loads").and_then(|v| v.as_array_mut());
+    for load in loads.expect("[[loads]]") {
+        let load = load.as_table_mut().expect("a load table");
+        load.insert("pressure".into(), pressure.into());
+    }
+    toml::to_string(&case).expect("a TOML table serialises")
 }
 
 fn hondros_figures(out: &Path) -> Result<()> {
@@ -233,48 +212,82 @@ fn hondros_figures(out: &Path) -> Result<()> {
             PALETTE[2],
         ),
     ];
-    /// Centroid samples of one diameter: (coordinate / R, σxx/σ0, σyy/σ0, largest component error / σ0).
-    type Samples = Vec<(f64, f64, f64, f64)>;
-    let mut data: Vec<(&str, f64, czfem::output::plot::RGBColor, Samples, Samples)> = Vec::new();
+    let mut data: Vec<HondrosRun> = Vec::new();
     for (label, h, mesh, insert, color) in runs {
         let solved = solve(&hondros_case(mesh, insert, disc.pressure()))
             .with_context(|| format!("Hondros disc, {label}"))?;
-        let (mut loaded, mut unloaded) = (Vec::new(), Vec::new());
-        for (t, s) in solved.stresses.iter().enumerate() {
-            let c = centroid(&solved.model, t);
-            let (near_loaded, near_unloaded) = (c[0].abs() < 2e-3, c[1].abs() < 2e-3);
-            if !(near_loaded || near_unloaded) {
-                continue;
-            }
-            let exact = disc.field(c[0], c[1])?;
-            let e = (s[0] - exact.0)
-                .abs()
-                .max((s[1] - exact.1).abs())
-                .max((s[2] - exact.2).abs())
-                / s0;
-            // Values are drawn from a strip of half the element size (smooth lines); errors from 2 mm.
-            if near_loaded {
-                loaded.push((c[1] / R, s[0] / s0, s[1] / s0, e, c[0].abs() < 0.5 * h));
-            }
-            if near_unloaded {
-                unloaded.push((c[0] / R, s[0] / s0, s[1] / s0, e, c[1].abs() < 0.5 * h));
-            }
-        }
-        let finish = |mut v: Vec<(f64, f64, f64, f64, bool)>| -> (Samples, Samples) {
-            v.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let all = v.iter().map(|p| (p.0, p.1, p.2, p.3)).collect();
-            let narrow = v
-                .iter()
-                .filter(|p| p.4)
-                .map(|p| (p.0, p.1, p.2, p.3))
-                .collect();
-            (narrow, all)
-        };
-        let (loaded_narrow, loaded_all) = finish(loaded);
-        let (unloaded_narrow, unloaded_all) = finish(unloaded);
+        let [(loaded_narrow, unloaded_narrow), (loaded_all, unloaded_all)] =
+            diameter_samples(&disc, &solved, h, s0)?;
         data.push((label, h, color, loaded_narrow, unloaded_narrow));
         data.push((label, h, color, loaded_all, unloaded_all));
     }
+    hondros_stress_figures(out, &disc, s0, &data)?;
+    hondros_error_figures(out, &data)
+}
+
+/// Centroid samples of one diameter: (coordinate / R, σxx/σ0, σyy/σ0, largest component error / σ0).
+type Samples = Vec<(f64, f64, f64, f64)>;
+
+/// One run of the Hondros disc: label, nominal h, colour, samples of the loaded and the unloaded diameter.
+type HondrosRun<'a> = (
+    &'a str,
+    f64,
+    czfem::output::plot::RGBColor,
+    Samples,
+    Samples,
+);
+
+/// Samples of the loaded and the unloaded diameter of one solved disc (element size `h`, splitting stress
+/// `s0`): first from a strip of half the element size (values), then from 2 mm (errors).
+fn diameter_samples(
+    disc: &HondrosDisc,
+    solved: &Solved,
+    h: f64,
+    s0: f64,
+) -> Result<[(Samples, Samples); 2]> {
+    let (mut loaded, mut unloaded) = (Vec::new(), Vec::new());
+    for (t, s) in solved.stresses.iter().enumerate() {
+        let c = centroid(&solved.model, t);
+        let (near_loaded, near_unloaded) = (c[0].abs() < 2e-3, c[1].abs() < 2e-3);
+        if !(near_loaded || near_unloaded) {
+            continue;
+        }
+        let exact = disc.field(c[0], c[1])?;
+        let e = (s[0] - exact.0)
+            .abs()
+            .max((s[1] - exact.1).abs())
+            .max((s[2] - exact.2).abs())
+            / s0;
+        // Values are drawn from a strip of half the element size (smooth lines); errors from 2 mm.
+        if near_loaded {
+            loaded.push((c[1] / R, s[0] / s0, s[1] / s0, e, c[0].abs() < 0.5 * h));
+        }
+        if near_unloaded {
+            unloaded.push((c[0] / R, s[0] / s0, s[1] / s0, e, c[1].abs() < 0.5 * h));
+        }
+    }
+    let finish = |mut v: Vec<(f64, f64, f64, f64, bool)>| -> (Samples, Samples) {
+        v.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let all = v.iter().map(|p| (p.0, p.1, p.2, p.3)).collect();
+        let narrow = v
+            .iter()
+            .filter(|p| p.4)
+            .map(|p| (p.0, p.1, p.2, p.3))
+            .collect();
+        (narrow, all)
+    };
+    let (loaded_narrow, loaded_all) = finish(loaded);
+    let (unloaded_narrow, unloaded_all) = finish(unloaded);
+    Ok([(loaded_narrow, unloaded_narrow), (loaded_all, unloaded_all)])
+}
+
+/// σxx and σyy along both diameters against the closed form.
+fn hondros_stress_figures(
+    out: &Path,
+    disc: &HondrosDisc,
+    s0: f64,
+    data: &[HondrosRun],
+) -> Result<()> {
     let n = 801;
     let closed = |f: &dyn Fn(f64) -> Result<(f64, f64)>| -> Result<Vec<(f64, f64, f64)>> {
         (0..n)
@@ -339,6 +352,11 @@ fn hondros_figures(out: &Path) -> Result<()> {
         line_plot(&path, &spec)?;
         println!("wrote {}", path.display());
     }
+    Ok(())
+}
+
+/// The stress error along both diameters.
+fn hondros_error_figures(out: &Path, data: &[HondrosRun]) -> Result<()> {
     for (file, title, axis, pick, x_range) in [
         (
             "hondros_loaded_diameter_error.png",
@@ -583,7 +601,17 @@ fn fenicsx_figures(out: &Path) -> Result<()> {
     line_plot(&path, &difference)?;
     println!("wrote {}", path.display());
 
-    // Stiffness ratio against α.
+    fenicsx_compliance_figure(out, &p1, p1_reaction, reference_ratio)
+}
+
+/// The stiffness ratio K_laced/K_P1 against α: czfem, the FEniCSx DG points `reference_ratio`, the estimate
+/// and the first-order prediction from the P1 field.
+fn fenicsx_compliance_figure(
+    out: &Path,
+    p1: &Solved,
+    p1_reaction: f64,
+    reference_ratio: Vec<(f64, f64)>,
+) -> Result<()> {
     let alphas = [
         10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0, 2000.0, 5000.0, 1e4,
     ];
@@ -594,7 +622,7 @@ fn fenicsx_figures(out: &Path) -> Result<()> {
         let ratio = jaw_reaction(&s)? / p1_reaction;
         measured.push((alpha, ratio));
         if first_order_c.is_none() {
-            first_order_c = Some(first_order_compliance(&s.model, &p1)? * alpha);
+            first_order_c = Some(first_order_compliance(&s.model, p1)? * alpha);
         }
         println!(
             "α = {alpha}: K_laced/K_P1 = {ratio:.8}, compliance × α = {:.4}",
