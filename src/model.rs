@@ -317,7 +317,7 @@ pub fn build_model(case: &Case, mesh: LacedMesh) -> Result<Model, CaseError> {
         &frames,
         &mut warnings,
     )?;
-    crate::blocks::hetero::apply(case, &mesh, &mut triangle_young_factor, &mut laws)?;
+    block_heterogeneity(case, &mesh, &mut triangle_young_factor, &mut laws)?;
     let stiffness_report = stiffness_report(&laws, &frames, &mesh, &triangle_material, &materials);
 
     // DOFs: supports, then platens, then free numbering.
@@ -938,8 +938,51 @@ fn interface_laws(
     Ok(laws)
 }
 
+/// Applies `[blocks] young_heterogeneity` (per block, multiplying the per-triangle factors) and
+/// `strength_heterogeneity` (per block-boundary segment) of `case` to a model being built.
+fn block_heterogeneity(
+    case: &Case,
+    mesh: &LacedMesh,
+    young_factor: &mut [f64],
+    laws: &mut [InterfaceLaw],
+) -> Result<(), CaseError> {
+    let Some(spec) = &case.blocks else {
+        return Ok(());
+    };
+    if let Some(h) = spec.young_heterogeneity.filter(|h| h.cov > 0.0) {
+        let key = "blocks.young_heterogeneity";
+        let dist = unit_mean_lognormal(h.cov).map_err(|e| case.invalid(key, e.to_string()))?;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(h.seed);
+        let blocks = crate::blocks::hetero::triangle_blocks(mesh);
+        let n = blocks.iter().max().map_or(0, |&b| b + 1);
+        let factor: Vec<f64> = (0..n).map(|_| dist.sample(&mut rng)).collect();
+        for (f, &b) in young_factor.iter_mut().zip(&blocks) {
+            *f *= factor[b];
+        }
+    }
+    if let Some(h) = spec.strength_heterogeneity.filter(|h| h.cov > 0.0) {
+        let key = "blocks.strength_heterogeneity";
+        let dist = unit_mean_lognormal(h.cov).map_err(|e| case.invalid(key, e.to_string()))?;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(h.seed);
+        let segs = crate::blocks::hetero::laced_segments(mesh);
+        let factor: Vec<f64> = (0..segs.count).map(|_| dist.sample(&mut rng)).collect();
+        for (i, (f, law)) in mesh.interfaces.iter().zip(laws.iter_mut()).enumerate() {
+            let e = f.parent_edge;
+            let Some(&s) = segs.of_edge.get(&(e[0].min(e[1]), e[0].max(e[1]))) else {
+                continue;
+            };
+            if let InterfaceLaw::Gbk(p) = law {
+                **p = p.scaled(factor[s]).map_err(|e| {
+                    case.invalid(key, format!("interface {i}, factor {:.3}: {e}", factor[s]))
+                })?;
+            }
+        }
+    }
+    Ok(())
+}
+
 /// A lognormal sampler of mean 1 and coefficient of variation `cov` > 0.
-pub(crate) fn unit_mean_lognormal(cov: f64) -> Result<LogNormal<f64>, rand_distr::NormalError> {
+fn unit_mean_lognormal(cov: f64) -> Result<LogNormal<f64>, rand_distr::NormalError> {
     let s2 = (1.0 + cov * cov).ln();
     LogNormal::new(-0.5 * s2, s2.sqrt())
 }

@@ -4,12 +4,8 @@
 //! blocks by their first triangle, the segments by their smallest edge), like the per-triangle
 //! `young_heterogeneity` and the per-interface `[interfaces] heterogeneity`.
 
-use super::spec::BLOCK_CURVE;
-use crate::case::{Case, CaseError};
+use crate::case::blocks::BLOCK_CURVE;
 use crate::mesh::{LacedMesh, Mesh};
-use crate::model::{unit_mean_lognormal, InterfaceLaw};
-use rand::SeedableRng;
-use rand_distr::Distribution;
 use std::collections::BTreeMap;
 
 /// The block-boundary segments: the segment of every block-boundary edge (original node pairs, `lo < hi`).
@@ -160,49 +156,6 @@ pub fn laced_segments(mesh: &LacedMesh) -> Segments {
         .collect();
     let edges: Vec<[usize; 2]> = block_edge_keys(mesh).keys().map(|&(a, b)| [a, b]).collect();
     segments_of(&tris, &edges)
-}
-
-/// Applies `[blocks] young_heterogeneity` (per block, multiplying the per-triangle factors) and
-/// `strength_heterogeneity` (per block-boundary segment) of `case` to a model being built.
-pub fn apply(
-    case: &Case,
-    mesh: &LacedMesh,
-    young_factor: &mut [f64],
-    laws: &mut [InterfaceLaw],
-) -> Result<(), CaseError> {
-    let Some(spec) = &case.blocks else {
-        return Ok(());
-    };
-    if let Some(h) = spec.young_heterogeneity.filter(|h| h.cov > 0.0) {
-        let key = "blocks.young_heterogeneity";
-        let dist = unit_mean_lognormal(h.cov).map_err(|e| case.invalid(key, e.to_string()))?;
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(h.seed);
-        let blocks = triangle_blocks(mesh);
-        let n = blocks.iter().max().map_or(0, |&b| b + 1);
-        let factor: Vec<f64> = (0..n).map(|_| dist.sample(&mut rng)).collect();
-        for (f, &b) in young_factor.iter_mut().zip(&blocks) {
-            *f *= factor[b];
-        }
-    }
-    if let Some(h) = spec.strength_heterogeneity.filter(|h| h.cov > 0.0) {
-        let key = "blocks.strength_heterogeneity";
-        let dist = unit_mean_lognormal(h.cov).map_err(|e| case.invalid(key, e.to_string()))?;
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(h.seed);
-        let segs = laced_segments(mesh);
-        let factor: Vec<f64> = (0..segs.count).map(|_| dist.sample(&mut rng)).collect();
-        for (i, (f, law)) in mesh.interfaces.iter().zip(laws.iter_mut()).enumerate() {
-            let e = f.parent_edge;
-            let Some(&s) = segs.of_edge.get(&(e[0].min(e[1]), e[0].max(e[1]))) else {
-                continue;
-            };
-            if let InterfaceLaw::Gbk(p) = law {
-                **p = p.scaled(factor[s]).map_err(|e| {
-                    case.invalid(key, format!("interface {i}, factor {:.3}: {e}", factor[s]))
-                })?;
-            }
-        }
-    }
-    Ok(())
 }
 
 #[cfg(test)]

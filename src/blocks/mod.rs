@@ -12,11 +12,10 @@ pub mod geo;
 pub mod geom;
 pub mod hetero;
 pub mod remap;
-pub mod spec;
 pub mod specimen;
 pub mod voronoi;
 
-pub use spec::{BlockKind, BlocksSpec, BLOCK_CURVE};
+pub use crate::case::blocks::{BlockKind, BlocksSpec, BLOCK_CURVE};
 
 use crate::case::{Case, CaseError};
 use crate::mesh::{gmsh::mesh_geo_limited, Mesh};

@@ -4,8 +4,8 @@
 //! the block boundaries as the interior curve [`BLOCK_CURVE`].
 
 use super::geom::{contains, dist, segment_distance, Pt};
-use super::spec::BLOCK_CURVE;
 use super::specimen::Specimen;
+use crate::case::blocks::BLOCK_CURVE;
 use crate::mesh::{CurveGroup, Mesh, PointGroup};
 use std::collections::BTreeMap;
 

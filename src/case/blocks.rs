@@ -1,7 +1,7 @@
 //! The `[blocks]` table of a case: the block structure's type, mean block diameter, seed, regularity and the
 //! per-block heterogeneity, with its validation.
 
-use crate::case::HeterogeneitySpec;
+use super::HeterogeneitySpec;
 use serde::{Deserialize, Serialize};
 
 /// Kind of block structure.

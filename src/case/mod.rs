@@ -4,6 +4,8 @@
 //! Every table rejects unknown keys, so a misspelt key is an error naming it, never silently ignored.
 //! docs/case_reference.md documents every key; `cases/*.toml` show them in use.
 
+pub mod blocks;
+
 use crate::law::elastic::Analysis;
 use crate::law::spec::CohesiveSpec;
 use serde::{Deserialize, Serialize};
@@ -93,7 +95,7 @@ pub struct Case {
     pub report: ReportSpec,
     /// `[blocks]`: a block structure cut out of the specimen, interfaces on block boundaries (src/blocks/).
     #[serde(default)]
-    pub blocks: Option<crate::blocks::BlocksSpec>,
+    pub blocks: Option<blocks::BlocksSpec>,
     /// Folder of the case file (set on loading; paths are relative to it).
     #[serde(skip)]
     pub dir: PathBuf,
