@@ -135,6 +135,9 @@ pub struct PathOutcome {
     pub rescue_steps: Vec<usize>,
     /// Relaxation steps ([`RELAX_AFTER_ATTEMPTS`]).
     pub relaxation_steps: Vec<usize>,
+    /// Steps committed although the energy accuracy control rejected them: equilibrium jumps whose
+    /// imbalance did not shrink with the increment ([`JUMP_UNRESOLVED_RATIO`]).
+    pub accuracy_unresolved_steps: Vec<usize>,
     pub mode_switches: Vec<(usize, &'static str, &'static str)>,
     /// Load platen displacement per unit λ of the initial tangent (m), along the platen direction.
     pub initial_platen_rate: Option<f64>,
@@ -255,6 +258,11 @@ pub const RELAX_MAX_IN_A_ROW: usize = 3;
 /// (work in excess of what was stored and dissipated), booked as the energy the snap released
 /// (`relaxation_J`), as relaxation steps book their damping.
 pub const JUMP_INCREMENT_RATIO: f64 = 0.2;
+/// A step still rejected by the energy accuracy control after its retries is committed only if its
+/// imbalance did not shrink (stayed above half its first value) while the increment fell below this
+/// fraction of its first attempt: an equilibrium jump no smaller step removes, listed in
+/// `PathOutcome::accuracy_unresolved_steps`. Any other such step stops the run.
+pub const JUMP_UNRESOLVED_RATIO: f64 = 2e-2;
 /// Most relaxation steps of one relaxation; beyond, the run stops (no equilibrium found at that control).
 pub const RELAX_MAX_STEPS: usize = 2000;
 /// The progress rule of a relaxation: it stops the run when this many relaxation steps in a row have not
@@ -472,6 +480,8 @@ struct Runner<'m, 'o> {
     /// The conditioning of the initial tangent, kept when it is poor enough to explain a failure
     /// ([`crate::solver::singular::CONDITION_WARNED`]).
     diagnosis: Option<Diagnosis>,
+    /// [`PathOutcome::accuracy_unresolved_steps`].
+    accuracy_unresolved: Vec<usize>,
 }
 
 /// A relaxation in progress ([`RELAX_AFTER_ATTEMPTS`]).
@@ -632,6 +642,7 @@ impl<'m, 'o> Runner<'m, 'o> {
             relaxations_in_a_row: 0,
             relaxation_steps: Vec::new(),
             diagnosis: None,
+            accuracy_unresolved: Vec::new(),
             rescue_basis: None,
             steps_without_progress: 0,
             last_inelastic: vec![[Vector2::zeros(); 2]; model.mesh.interfaces.len()],
@@ -808,6 +819,8 @@ impl<'m, 'o> Runner<'m, 'o> {
         let mut accuracy_retries = 0;
         // (mode, increment, |imbalance| in J) of the step's last rejection by the energy accuracy
         let mut last_rejection: Option<(Mode, f64, f64)> = None;
+        // (increment, |imbalance| in J) of the step's first rejection by the energy accuracy
+        let mut first_rejection: Option<(f64, f64)> = None;
         let mut attempts = 0;
         loop {
             let step = self.records.len();
@@ -979,6 +992,7 @@ impl<'m, 'o> Runner<'m, 'o> {
                         ));
                     } else if error.abs() > allowed {
                         last_rejection = Some((plan.mode, plan.size, error.abs()));
+                        first_rejection.get_or_insert((plan.size, error.abs()));
                     }
                     if error.abs() > allowed && accuracy_retries < 12 && !jump {
                         accuracy_retries += 1;
@@ -1008,7 +1022,23 @@ impl<'m, 'o> Runner<'m, 'o> {
                         self.system.lu.set_lu_fallback(lu_fallback);
                         continue;
                     }
-                    if error.abs() > allowed && !jump {
+                    let unresolved = first_rejection.is_some_and(|(size, e)| {
+                        plan.size <= JUMP_UNRESOLVED_RATIO * size && error.abs() >= 0.5 * e
+                    });
+                    if error.abs() > allowed && !jump && unresolved {
+                        // An imbalance that stayed while the increment shrank fiftyfold is no error
+                        // of the step size: the equilibrium jumps at the held control. Committed, as the
+                        // accuracy control cannot remove it, but never silently.
+                        self.observer.message(&format!(
+                            "step {step}: {} control: the energy imbalance {error:.3e} J (allowed {allowed:.3e} J) \
+                             did not shrink while the increment fell fiftyfold or more, from {:.3e} to {:.3e}: an equilibrium \
+                             jump at the held control, committed and listed in `accuracy_unresolved_steps`",
+                            plan.mode.name(),
+                            first_rejection.map_or(0.0, |f| f.0),
+                            plan.size
+                        ));
+                        self.accuracy_unresolved.push(step);
+                    } else if error.abs() > allowed && !jump {
                         // never commit a step the accuracy control rejected
                         return Ok((
                             format!(
@@ -1048,6 +1078,7 @@ impl<'m, 'o> Runner<'m, 'o> {
                     failures_in_mode = 0;
                     self.schedule.next = plan.schedule_next;
                     last_rejection = None;
+                    first_rejection = None;
                     let damping_work = match relaxing {
                         Some(_) => self.damping_work(&damping_force, &start.a, &trial.a),
                         None => 0.0,
@@ -1782,6 +1813,7 @@ impl<'m, 'o> Runner<'m, 'o> {
             held_steps: self.held_steps,
             rescue_steps: self.rescue_steps,
             relaxation_steps: self.relaxation_steps,
+            accuracy_unresolved_steps: self.accuracy_unresolved,
             mode_switches: self.mode_switches,
             initial_platen_rate: self.platen_rate,
             initial_monitor_rate: self.monitor_rate,
