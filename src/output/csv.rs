@@ -1,4 +1,4 @@
-//! `path.csv`: one row per converged step (design.md names), written atomically.
+//! `path.csv`: one row per converged step (columns in docs/outputs.md), written atomically.
 //!
 //! Columns: `step, lambda, load_N, control_mode, platen_disp_m, monitor_m, dissipated_J, external_work_J,
 //! stored_J, iterations, step_size, cracked_interfaces, softening_interfaces, cracked_tension, cracked_shear,

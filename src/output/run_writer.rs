@@ -4,7 +4,7 @@
 //! VTU field data (one value per file): `step`, `relaxation` (1 for a relaxation step: a damped state on the
 //! way to an equilibrium, not one), `lambda`, `load_N` (N), `platen_disp_m`, `monitor_m` (m).
 //!
-//! VTU fields (design.md): point data `displacement` (m, 3 components); triangle cell data `sigma_xx`,
+//! VTU fields (docs/outputs.md): point data `displacement` (m, 3 components); triangle cell data `sigma_xx`,
 //! `sigma_yy`, `sigma_xy` (Pa), `region`; interface (quad) cell data `opening`, `slip` (m, mean of the two
 //! points), `traction_n`, `traction_s` (Pa), `damage` (mean softening measure in [0, 1]), `kappa` (m), `mode`
 //! (0 intact, ±1 softening, ±2 fully cracked; + tension-dominated, − shear-dominated) and `dissipated`

@@ -1,4 +1,4 @@
-//! `summary.json`: the run's key numbers (design.md names; units in the names).
+//! `summary.json`: the run's key numbers (docs/outputs.md; units in the names).
 //!
 //! Written at the start with `status = "running"` and rewritten at the end, atomically, so a crashed run never
 //! leaves a summary that looks complete.
@@ -63,7 +63,7 @@ pub struct Summary {
     pub assembly_s: f64,
     pub factorisation_s: f64,
     pub peak_memory_bytes: Option<u64>,
-    /// `k_n h / E` range of the interfaces (the α of model.md).
+    /// `k_n h / E` range of the interfaces (the α of `stiffness = { alpha }`, docs/cohesive_law.md).
     pub interface_alpha_min: Option<f64>,
     pub interface_alpha_max: Option<f64>,
     /// `1/(1 + √3/α)` at the range ends: the predicted stiffness fraction of an all-edge mesh.

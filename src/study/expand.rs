@@ -7,11 +7,18 @@
 //! name beside it is meshed instead, as `czfem run --size` does. Every resolved case is validated
 //! ([`Case::parse`]) here, so a misspelt axis key or an invalid value stops the study before anything runs.
 
-use super::manifest::Param;
 use super::spec::{key_name, type_name, Combine, StudySpec};
 use super::StudyError;
 use crate::case::Case;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+
+/// One parameter of a run: the axis key and the value it takes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Param {
+    pub key: String,
+    pub value: toml::Value,
+}
 
 /// One run of a study before anything is written.
 #[derive(Clone, Debug, PartialEq)]
@@ -46,7 +53,7 @@ pub fn plan(spec: &StudySpec) -> Result<Plan, StudyError> {
         case: spec.case.clone(),
         message: format!("cannot read the base case: {e}"),
     })?;
-    let text = super::manifest::read_bounded(&base_case)?;
+    let text = super::read_bounded(&base_case)?;
     Case::parse(&text, &base_case).map_err(|e| StudyError::Case {
         case: spec.case.clone(),
         message: format!("the base case is invalid: {e}"),

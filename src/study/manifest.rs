@@ -14,11 +14,10 @@
 //! folder that already holds a manifest is reused only for the same study (same runs, same resolved cases);
 //! otherwise preparing it is an error, never a silent mix of two studies.
 
-use super::expand::Plan;
+use super::expand::{Param, Plan};
 use super::{create_dir, io_err, StudyError};
 use crate::output::atomic::write_bytes_atomic;
 use serde::{Deserialize, Serialize};
-use std::io::Read;
 use std::path::{Path, PathBuf};
 
 /// The manifest's file name in the study folder.
@@ -29,13 +28,6 @@ pub const FORMAT: u32 = 1;
 
 /// Study and case files larger than this are refused (they are a few kB).
 pub const MAX_INPUT_BYTES: u64 = 16 << 20;
-
-/// One parameter of a run: the axis key and the value it takes.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Param {
-    pub key: String,
-    pub value: toml::Value,
-}
 
 /// One row of the manifest.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -163,7 +155,7 @@ pub fn prepare(
 
 /// Reads `manifest.json`.
 pub fn read_manifest(path: &Path) -> Result<Manifest, StudyError> {
-    let text = read_bounded(path)?;
+    let text = super::read_bounded(path)?;
     let m: Manifest = serde_json::from_str(&text).map_err(|e| StudyError::Folder {
         dir: path.parent().unwrap_or(Path::new("")).to_path_buf(),
         message: format!("{} is not a study manifest: {e}", path.display()),
@@ -211,29 +203,4 @@ pub fn open(path: &Path) -> Result<(PathBuf, Manifest), StudyError> {
     }
     let manifest = read_manifest(&file)?;
     Ok((dir, manifest))
-}
-
-/// Reads a small text file, refusing anything but a regular file of at most [`MAX_INPUT_BYTES`].
-pub fn read_bounded(path: &Path) -> Result<String, StudyError> {
-    let context = || format!("reading {}", path.display());
-    let meta = std::fs::metadata(path).map_err(io_err(context()))?;
-    if !meta.is_file() {
-        return Err(StudyError::Io {
-            context: context(),
-            source: std::io::Error::other("not a regular file"),
-        });
-    }
-    let mut text = String::new();
-    std::fs::File::open(path)
-        .map_err(io_err(context()))?
-        .take(MAX_INPUT_BYTES + 1)
-        .read_to_string(&mut text)
-        .map_err(io_err(context()))?;
-    if text.len() as u64 > MAX_INPUT_BYTES {
-        return Err(StudyError::Io {
-            context: context(),
-            source: std::io::Error::other(format!("larger than {MAX_INPUT_BYTES} bytes")),
-        });
-    }
-    Ok(text)
 }

@@ -88,3 +88,32 @@ pub(crate) fn io_err(context: impl Into<String>) -> impl FnOnce(std::io::Error) 
 pub(crate) fn create_dir(dir: &std::path::Path) -> Result<(), StudyError> {
     std::fs::create_dir_all(dir).map_err(io_err(format!("creating {}", dir.display())))
 }
+
+/// Reads a small text file (through `std::io::Read`), refusing anything but a regular file of at most [`manifest::MAX_INPUT_BYTES`].
+pub fn read_bounded(path: &std::path::Path) -> Result<String, StudyError> {
+    use std::io::Read;
+    let context = || format!("reading {}", path.display());
+    let meta = std::fs::metadata(path).map_err(io_err(context()))?;
+    if !meta.is_file() {
+        return Err(StudyError::Io {
+            context: context(),
+            source: std::io::Error::other("not a regular file"),
+        });
+    }
+    let mut text = String::new();
+    std::fs::File::open(path)
+        .map_err(io_err(context()))?
+        .take(manifest::MAX_INPUT_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(io_err(context()))?;
+    if text.len() as u64 > manifest::MAX_INPUT_BYTES {
+        return Err(StudyError::Io {
+            context: context(),
+            source: std::io::Error::other(format!(
+                "larger than {} bytes",
+                manifest::MAX_INPUT_BYTES
+            )),
+        });
+    }
+    Ok(text)
+}

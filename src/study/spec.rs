@@ -101,7 +101,7 @@ pub fn type_name(v: &toml::Value) -> &'static str {
 impl StudySpec {
     /// Reads a study file; returns the spec and the file's text.
     pub fn load(path: &Path) -> Result<(StudySpec, String), StudyError> {
-        let text = super::manifest::read_bounded(path)?;
+        let text = super::read_bounded(path)?;
         let spec = StudySpec::parse(&text, path)?;
         Ok((spec, text))
     }
