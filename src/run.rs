@@ -336,6 +336,7 @@ fn record_outcome(
     summary.held_elastic_points = outcome.held_points;
     summary.rescue_steps = outcome.rescue_steps.clone();
     summary.relaxation_steps = outcome.relaxation_steps.clone();
+    summary.accuracy_unresolved_steps = outcome.accuracy_unresolved_steps.clone();
     summary.nonzeros = writer.nonzeros;
     summary.factorisations = writer.factorisations;
     summary.lu_fallbacks = writer.lu_fallbacks;

@@ -47,6 +47,9 @@ pub struct Summary {
     /// Relaxation steps (`control.relaxation`; damped steps at a held control value, not equilibria), in
     /// order, and the energy their damping absorbed (J): dissipated in the snaps they pass.
     pub relaxation_steps: Vec<usize>,
+    /// Steps the energy-accuracy control rejected but that were committed because their imbalance did not
+    /// shrink with the increment (a jump between equilibria at the held control; docs/solver.md).
+    pub accuracy_unresolved_steps: Vec<usize>,
     pub relaxation_dissipated_J: f64,
     /// Largest load of the path (N, for the case's thickness).
     pub peak_load_N: f64,

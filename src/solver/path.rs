@@ -376,6 +376,9 @@ struct Ledger {
     dissipated: f64,
     /// Work of the damping forces of relaxation steps (J).
     relaxation: f64,
+    /// The largest energy of the committed path so far, `max |W|, S + D` (J): the scale below which the
+    /// relative imbalance is not measured (see [`relative_imbalance`]).
+    largest_energy: f64,
     u: Vec<f64>,
     f: Vec<f64>,
 }
@@ -582,6 +585,7 @@ impl<'m, 'o> Runner<'m, 'o> {
                 external_work: 0.0,
                 dissipated: 0.0,
                 relaxation: 0.0,
+                largest_energy: 0.0,
                 u: Vec::new(),
                 f: Vec::new(),
             },
@@ -1058,7 +1062,7 @@ impl<'m, 'o> Runner<'m, 'o> {
                         let w = self.ledger.external_work + dw;
                         let d = self.ledger.dissipated + dd;
                         let st = stored(&trial);
-                        let imbalance = relative_imbalance(w, st, d);
+                        let imbalance = relative_imbalance(w, st, d, self.ledger.largest_energy);
                         if imbalance.abs() > RESCUE_MAX_IMBALANCE {
                             let last_load = self.last_load();
                             return Ok((
@@ -1563,7 +1567,12 @@ impl<'m, 'o> Runner<'m, 'o> {
             softening_interfaces: soft,
             cracked_tension: ct,
             cracked_shear: cs,
-            energy_imbalance_rel: relative_imbalance(w, stored, d + self.ledger.relaxation),
+            energy_imbalance_rel: relative_imbalance(
+                w,
+                stored,
+                d + self.ledger.relaxation,
+                self.ledger.largest_energy,
+            ),
             relaxation_j: self.ledger.relaxation,
         }
     }
@@ -1615,6 +1624,11 @@ impl<'m, 'o> Runner<'m, 'o> {
             system: &self.system,
             is_peak,
         })?;
+        self.ledger.largest_energy = self
+            .ledger
+            .largest_energy
+            .max(rec.external_work_j.abs())
+            .max(rec.stored_j + rec.dissipated_j + rec.relaxation_j);
         self.records.push(rec);
         Ok(())
     }
@@ -1821,9 +1835,18 @@ impl<'m, 'o> Runner<'m, 'o> {
     }
 }
 
-/// The ledger's relative imbalance `(W − S − D) / max(|W|, S + D)`.
-fn relative_imbalance(work: f64, stored: f64, dissipated: f64) -> f64 {
-    (work - stored - dissipated) / work.abs().max(stored + dissipated).max(f64::MIN_POSITIVE)
+/// The ledger's relative imbalance `(W − S − D) / max(|W|, S + D, E_max/1000)`, with `E_max` the largest
+/// energy the committed path has had. The floor keeps the measure scale-free when a path returns to zero
+/// energy (a load cycle back to its origin): its round-off is then measured against the energy the path
+/// carried, not against zero (which gave 1.0). On a path whose energy never falls below a thousandth of
+/// its largest value the floor does not act.
+fn relative_imbalance(work: f64, stored: f64, dissipated: f64, largest_energy: f64) -> f64 {
+    (work - stored - dissipated)
+        / work
+            .abs()
+            .max(stored + dissipated)
+            .max(1e-3 * largest_energy)
+            .max(f64::MIN_POSITIVE)
 }
 
 fn stored(state: &State) -> f64 {
@@ -1896,6 +1919,17 @@ fn first_yield(model: &Model, committed: &[[GbkState; 2]], u0: &[f64], d_f: &[f6
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_relative_imbalance_of_a_path_back_at_zero_is_measured_against_its_largest_energy() {
+        // a monotonic path: the floor does not act
+        assert_eq!(relative_imbalance(2.0, 1.0, 0.99, 2.0), 0.01 / 2.0);
+        // back at the origin with round-off left: against 1e-3 of the 2 J it carried, not against zero
+        let r = relative_imbalance(1.4e-17, 0.0, 0.0, 2.0);
+        assert!(r > 0.0 && r < 1e-13, "{r}");
+        // a path that never had energy: no division by zero
+        assert_eq!(relative_imbalance(0.0, 0.0, 0.0, 0.0), 0.0);
+    }
 
     #[test]
     fn a_relaxation_that_keeps_lowering_its_out_of_balance_never_stalls() {
