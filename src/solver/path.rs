@@ -1923,7 +1923,8 @@ mod tests {
     #[test]
     fn the_relative_imbalance_of_a_path_back_at_zero_is_measured_against_its_largest_energy() {
         // a monotonic path: the floor does not act
-        assert_eq!(relative_imbalance(2.0, 1.0, 0.99, 2.0), 0.01 / 2.0);
+        let r = relative_imbalance(2.0, 1.0, 0.99, 2.0);
+        assert!((r - (2.0 - 1.0 - 0.99) / 2.0).abs() < 1e-15, "{r}");
         // back at the origin with round-off left: against 1e-3 of the 2 J it carried, not against zero
         let r = relative_imbalance(1.4e-17, 0.0, 0.0, 2.0);
         assert!(r > 0.0 && r < 1e-13, "{r}");
