@@ -47,6 +47,24 @@ pub struct GbkState {
     pub open: bool,
 }
 
+impl std::fmt::Display for GbkState {
+    /// The state as a user reads it in an error message, with the symbols of docs/cohesive_law.md.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "u_pn = {:e} m, u_ps = {:e} m, u_fc = {:e} m, D = {}, κ = {:e} m (κ_n = {:e}, κ_s = {:e}), {}",
+            self.u_pn,
+            self.u_ps,
+            self.u_fc,
+            self.d,
+            self.kappa,
+            self.kappa_n,
+            self.kappa_s,
+            if self.open { "open" } else { "closed" }
+        )
+    }
+}
+
 /// How a point responded in one update.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -137,7 +155,7 @@ fn bad(reason: &'static str, q: &GbkState, u: &Vector2<f64>) -> LawError {
         reason,
         un: u.x,
         us: u.y,
-        state: format!("{q:?}"),
+        state: q.to_string(),
     }
 }
 
@@ -294,7 +312,7 @@ pub fn gbk_update(
         us: jump.y,
         st: tr.t.x,
         tt: tr.t.y,
-        state: format!("{committed:?}"),
+        state: committed.to_string(),
     })?;
     let t = ret.t;
     // inelastic increment Δu_i = K⁻¹(t_tr − t) (= Δλ m̂ at convergence; exact for the bookkeeping)
@@ -416,6 +434,21 @@ mod tests {
     /// opens by a nanometre, but its trial branch changes (contact → secant) and its normal slope falls
     /// from the order of k_n to nearly 0: the kink that Newton's secant update must see
     /// (`solver::newton`, the branch test beside the regime test).
+    #[test]
+    fn a_state_in_a_message_reads_as_symbols_not_a_debug_dump() {
+        let q = GbkState {
+            kappa: 1e-5,
+            open: true,
+            ..GbkState::default()
+        };
+        let text = q.to_string();
+        assert!(
+            text.contains("κ = 1e-5 m") && text.ends_with("open"),
+            "{text}"
+        );
+        assert!(!text.contains("GbkState"), "{text}");
+    }
+
     #[test]
     fn trial_branch_marks_the_contact_kink_of_a_damaged_sliding_crack() {
         let p = GbkParams::new(&CohesiveSpec::sr1(), 1e13, 4e12).unwrap();
