@@ -625,7 +625,15 @@ fn cited_markdown_files_exist() {
     }
     for p in tracked_files() {
         let is_doc = p.starts_with("docs") && p.extension().is_some_and(|e| e == "md");
-        if is_doc || p == Path::new("README.md") {
+        // case files, tests, examples and validation scripts cite too (comments and messages); this file
+        // is left out because its checker tests plant missing names on purpose
+        let elsewhere = ["cases", "tests", "examples", "validation"]
+            .iter()
+            .any(|d| p.starts_with(d))
+            && p.extension()
+                .is_some_and(|e| ["toml", "rs", "py", "md"].iter().any(|x| e == *x))
+            && p != Path::new("tests/architecture.rs");
+        if is_doc || elsewhere || p == Path::new("README.md") {
             files.push((p.clone(), fs::read_to_string(root.join(&p)).unwrap()));
         }
     }
