@@ -27,6 +27,8 @@
 
 // Index loops over small fixed ranges (nodes, components) read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
+// No function over 150 lines (clippy.toml): enforced by CI's `-D warnings`.
+#![warn(clippy::too_many_lines)]
 
 pub mod analytical;
 pub mod assembly;

@@ -1,5 +1,8 @@
 //! `czfem`: the command line, a thin layer over the library (parse, call, print).
 
+// No function over 150 lines (clippy.toml): enforced by CI's `-D warnings`.
+#![warn(clippy::too_many_lines)]
+
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use czfem::case::Case;

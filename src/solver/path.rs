@@ -817,6 +817,10 @@ impl<'m, 'o> Runner<'m, 'o> {
     }
 
     /// The main loop; returns the status line and whether the run completed.
+    // The one exception to the 150-line rule: its policies (step size, energy accuracy, switching,
+    // relaxation, stop rules) are still braided through this loop and are to be split into small policy
+    // types of their own.
+    #[allow(clippy::too_many_lines)]
     fn run(&mut self) -> Result<(String, bool), PathError> {
         let mut step_cuts = 0;
         let mut failures_in_mode = 0;
