@@ -108,9 +108,11 @@ fn a_symlink_loop_is_not_reported_missing() {
 
 #[test]
 fn a_case_name_must_be_a_plain_file_name() {
+    // an absolute name, built at run time: this machine's temporary folder
+    let absolute = std::env::temp_dir().join("abs").display().to_string();
     for bad in [
         "../../escaped_out",
-        "/tmp/abs",
+        absolute.as_str(),
         "..",
         ".",
         "a/b",
