@@ -1048,29 +1048,16 @@ fn stiffness_report(
 /// two translations and the rotation (rank 3 of the rigid-motion constraint rows).
 fn check_restraints(model: &Model) -> Result<(), String> {
     let n = model.nodes();
-    let mut parent: Vec<usize> = (0..n).collect();
-    fn find(p: &mut [usize], mut i: usize) -> usize {
-        while p[i] != i {
-            p[i] = p[p[i]];
-            i = p[i];
-        }
-        i
-    }
-    fn union(p: &mut [usize], a: usize, b: usize) {
-        let (ra, rb) = (find(p, a), find(p, b));
-        if ra != rb {
-            p[ra] = rb;
-        }
-    }
+    let mut uf = crate::mesh::union_find::UnionFind::new(n);
     for t in &model.mesh.triangles {
-        union(&mut parent, t[0], t[1]);
-        union(&mut parent, t[1], t[2]);
+        uf.union(t[0], t[1]);
+        uf.union(t[1], t[2]);
     }
     for (i, f) in model.mesh.interfaces.iter().enumerate() {
         let (kn, ks) = model.laws[i].stiffness();
         if kn > 0.0 && ks > 0.0 {
-            union(&mut parent, f.nodes[0], f.nodes[2]);
-            union(&mut parent, f.nodes[1], f.nodes[3]);
+            uf.union(f.nodes[0], f.nodes[2]);
+            uf.union(f.nodes[1], f.nodes[3]);
         }
     }
     /// A part: its nodes' bounding box, its regions and the orthonormal basis of its rigid-motion
@@ -1092,13 +1079,11 @@ fn check_restraints(model: &Model) -> Result<(), String> {
     let mut parts: HashMap<usize, Part> = HashMap::new();
     for node in (0..n).filter(|&v| used[v]) {
         let x = model.mesh.coords[node];
-        let p = parts
-            .entry(find(&mut parent, node))
-            .or_insert_with(|| Part {
-                lo: x,
-                hi: x,
-                ..Part::default()
-            });
+        let p = parts.entry(uf.find(node)).or_insert_with(|| Part {
+            lo: x,
+            hi: x,
+            ..Part::default()
+        });
         p.size += 1;
         for c in 0..2 {
             p.lo[c] = p.lo[c].min(x[c]);
@@ -1107,7 +1092,7 @@ fn check_restraints(model: &Model) -> Result<(), String> {
     }
     for node in (0..n).filter(|&v| used[v]) {
         let x = model.mesh.coords[node];
-        let Some(p) = parts.get_mut(&find(&mut parent, node)) else {
+        let Some(p) = parts.get_mut(&uf.find(node)) else {
             continue;
         };
         if p.basis.len() == 3 {
@@ -1135,7 +1120,7 @@ fn check_restraints(model: &Model) -> Result<(), String> {
         }
     }
     for (t, tri) in model.mesh.triangles.iter().enumerate() {
-        if let Some(p) = parts.get_mut(&find(&mut parent, tri[0])) {
+        if let Some(p) = parts.get_mut(&uf.find(tri[0])) {
             p.regions.insert(model.mesh.triangle_region[t]);
         }
     }

@@ -5,6 +5,7 @@
 //! `young_heterogeneity` and the per-interface `[interfaces] heterogeneity`.
 
 use crate::case::blocks::BLOCK_CURVE;
+use crate::mesh::union_find::UnionFind;
 use crate::mesh::{LacedMesh, Mesh};
 use std::collections::BTreeMap;
 
@@ -13,21 +14,6 @@ use std::collections::BTreeMap;
 pub struct Segments {
     pub count: usize,
     pub of_edge: BTreeMap<(usize, usize), usize>,
-}
-
-fn find(p: &mut [usize], mut i: usize) -> usize {
-    while p[i] != i {
-        p[i] = p[p[i]];
-        i = p[i];
-    }
-    i
-}
-
-fn union(p: &mut [usize], a: usize, b: usize) {
-    let (ra, rb) = (find(p, a), find(p, b));
-    if ra != rb {
-        p[ra.max(rb)] = ra.min(rb);
-    }
 }
 
 /// Segments of the block-boundary edges `edges` of a triangulation `triangles` (original node indices):
@@ -59,16 +45,16 @@ pub fn segments_of(triangles: &[[usize; 3]], edges: &[[usize; 2]]) -> Segments {
         at_node.entry(a).or_default().push(k);
         at_node.entry(b).or_default().push(k);
     }
-    let mut parent: Vec<usize> = (0..keys.len()).collect();
+    let mut uf = UnionFind::new(keys.len());
     for (node, ks) in &at_node {
         if ks.len() == 2 && !on_boundary.contains_key(node) {
-            union(&mut parent, ks[0], ks[1]);
+            uf.union(ks[0], ks[1]);
         }
     }
     let mut id: BTreeMap<usize, usize> = BTreeMap::new();
     let mut of_edge = BTreeMap::new();
     for (k, &key) in keys.iter().enumerate() {
-        let root = find(&mut parent, k);
+        let root = uf.find(k);
         let n = id.len();
         of_edge.insert(key, *id.entry(root).or_insert(n));
     }
@@ -104,14 +90,14 @@ pub fn segment_lengths(mesh: &Mesh, segs: &Segments) -> Vec<f64> {
 /// Blocks are numbered by their first triangle.
 pub fn triangle_blocks(mesh: &LacedMesh) -> Vec<usize> {
     let nt = mesh.triangles.len();
-    let mut parent: Vec<usize> = (0..nt).collect();
+    let mut uf = UnionFind::new(nt);
     let mut first_at: Vec<usize> = vec![usize::MAX; mesh.coords.len()];
     for (t, tri) in mesh.triangles.iter().enumerate() {
         for &v in tri {
             if first_at[v] == usize::MAX {
                 first_at[v] = t;
             } else {
-                union(&mut parent, first_at[v], t);
+                uf.union(first_at[v], t);
             }
         }
     }
@@ -119,13 +105,13 @@ pub fn triangle_blocks(mesh: &LacedMesh) -> Vec<usize> {
     for f in &mesh.interfaces {
         let e = f.parent_edge;
         if !block_edges.contains_key(&(e[0].min(e[1]), e[0].max(e[1]))) {
-            union(&mut parent, f.triangles[0], f.triangles[1]);
+            uf.union(f.triangles[0], f.triangles[1]);
         }
     }
     let mut id: BTreeMap<usize, usize> = BTreeMap::new();
     (0..nt)
         .map(|t| {
-            let r = find(&mut parent, t);
+            let r = uf.find(t);
             let n = id.len();
             *id.entry(r).or_insert(n)
         })

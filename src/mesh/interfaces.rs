@@ -29,6 +29,7 @@
 //! Cost: linear in the mesh size (one hash of the edges keyed by the sorted node pair, one union–find
 //! over triangle corners).
 
+use super::union_find::UnionFind;
 use super::{BoundaryGroup, Interface, LacedMesh, Mesh, MeshError};
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
@@ -510,42 +511,6 @@ fn validate(mesh: &Mesh) -> Result<(), MeshError> {
         }
     }
     Ok(())
-}
-
-/// Disjoint sets with path halving and union by size.
-struct UnionFind {
-    parent: Vec<u32>,
-    size: Vec<u32>,
-}
-
-impl UnionFind {
-    fn new(n: usize) -> Self {
-        UnionFind {
-            parent: (0..n as u32).collect(),
-            size: vec![1; n],
-        }
-    }
-
-    fn find(&mut self, mut x: usize) -> usize {
-        while self.parent[x] as usize != x {
-            let p = self.parent[x] as usize;
-            self.parent[x] = self.parent[p];
-            x = self.parent[x] as usize;
-        }
-        x
-    }
-
-    fn union(&mut self, a: usize, b: usize) {
-        let (mut ra, mut rb) = (self.find(a), self.find(b));
-        if ra == rb {
-            return;
-        }
-        if self.size[ra] < self.size[rb] {
-            std::mem::swap(&mut ra, &mut rb);
-        }
-        self.parent[rb] = ra as u32;
-        self.size[ra] += self.size[rb];
-    }
 }
 
 #[cfg(test)]

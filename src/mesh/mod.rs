@@ -6,6 +6,7 @@ pub mod gmsh;
 pub mod interfaces;
 pub mod msh;
 pub mod report;
+pub(crate) mod union_find;
 
 pub use gmsh::{gmsh_version, mesh_geo, run_gmsh};
 pub use interfaces::{insert_interfaces, InsertRule};
