@@ -73,6 +73,8 @@ pub enum StudyError {
         source: std::io::Error,
     },
     #[error(transparent)]
+    File(#[from] crate::fsio::FileError),
+    #[error(transparent)]
     Output(#[from] crate::output::atomic::OutputError),
     #[error(transparent)]
     Plot(#[from] crate::output::plot::PlotError),
@@ -89,31 +91,11 @@ pub(crate) fn create_dir(dir: &std::path::Path) -> Result<(), StudyError> {
     std::fs::create_dir_all(dir).map_err(io_err(format!("creating {}", dir.display())))
 }
 
-/// Reads a small text file (through `std::io::Read`), refusing anything but a regular file of at most [`manifest::MAX_INPUT_BYTES`].
+/// Reads a small text file through the bounded reader of `fsio`: a regular file of at most [`manifest::MAX_INPUT_BYTES`].
 pub fn read_bounded(path: &std::path::Path) -> Result<String, StudyError> {
-    use std::io::Read;
-    let context = || format!("reading {}", path.display());
-    let meta = std::fs::metadata(path).map_err(io_err(context()))?;
-    if !meta.is_file() {
-        return Err(StudyError::Io {
-            context: context(),
-            source: std::io::Error::other("not a regular file"),
-        });
-    }
-    let mut text = String::new();
-    std::fs::File::open(path)
-        .map_err(io_err(context()))?
-        .take(manifest::MAX_INPUT_BYTES + 1)
-        .read_to_string(&mut text)
-        .map_err(io_err(context()))?;
-    if text.len() as u64 > manifest::MAX_INPUT_BYTES {
-        return Err(StudyError::Io {
-            context: context(),
-            source: std::io::Error::other(format!(
-                "larger than {} bytes",
-                manifest::MAX_INPUT_BYTES
-            )),
-        });
-    }
-    Ok(text)
+    Ok(crate::fsio::read_text_bounded(
+        path,
+        manifest::MAX_INPUT_BYTES,
+        "a study or case file",
+    )?)
 }
