@@ -1,0 +1,67 @@
+//! The load factor of the first yield along the elastic response.
+
+use super::*;
+
+/// The smallest load factor at which an interface point reaches its strength along the elastic response
+/// `u0 + λ u_f` (∞ without cohesive laws): bisection on the yield function of the elastic trial.
+pub(super) fn first_yield(
+    model: &Model,
+    committed: &[[GbkState; 2]],
+    u0: &[f64],
+    d_f: &[f64],
+) -> f64 {
+    let mut u_f = vec![0.0; 2 * model.nodes()];
+    model.dofs.expand(d_f, &mut u_f);
+    for (u, s) in u_f.iter_mut().zip(&model.dofs.slots) {
+        if matches!(s, DofSlot::Fixed(_)) {
+            *u = 0.0; // the response to f̂ is homogeneous
+        }
+    }
+    (0..model.mesh.interfaces.len())
+        .into_par_iter()
+        .map(|i| {
+            let InterfaceLaw::Gbk(p) = &model.laws[i] else {
+                return f64::INFINITY;
+            };
+            let f = &model.mesh.interfaces[i];
+            let r = model.frames[i].rotation();
+            let jump = |u: &[f64], k: usize| {
+                let (a, b) = (f.nodes[k], f.nodes[2 + k]);
+                r * Vector2::new(u[2 * b] - u[2 * a], u[2 * b + 1] - u[2 * a + 1])
+            };
+            let mut best = f64::INFINITY;
+            for k in 0..2 {
+                let q = &committed[i][k];
+                let (j0, jf) = (jump(u0, k), jump(&u_f, k));
+                let yields =
+                    |lam: f64| gbk_yield(p, gbk_elastic(p, q, j0 + jf * lam).0, q.kappa) > 0.0;
+                let tf = gbk_elastic(p, q, jf).0.norm();
+                if tf == 0.0 || yields(0.0) {
+                    continue;
+                }
+                // bracket from the scale of the strength, then bisect
+                let mut hi = (p.sigma_t0().min(p.c0()) / tf).max(f64::MIN_POSITIVE);
+                let mut lo = 0.0;
+                let mut n = 0;
+                while !yields(hi) && n < 80 {
+                    lo = hi;
+                    hi *= 2.0;
+                    n += 1;
+                }
+                if n == 80 {
+                    continue;
+                }
+                for _ in 0..50 {
+                    let mid = 0.5 * (lo + hi);
+                    if yields(mid) {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                best = best.min(lo);
+            }
+            best
+        })
+        .reduce(|| f64::INFINITY, f64::min)
+}
