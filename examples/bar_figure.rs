@@ -94,10 +94,10 @@ fn row(r: &Run) -> String {
         .iter()
         .map(|(s, _, b)| format!("{b}@{s}"))
         .collect();
-    let status = if o.completed {
+    let status = if o.completed() {
         "completed".to_string()
     } else {
-        o.status.split(';').next().unwrap_or_default().to_string()
+        o.status().split(';').next().unwrap_or_default().to_string()
     };
     format!(
         "| {} | {} | {} | {:.2} | {} | {} | {} | {} | {:.2} % | {:.2} | {} |",

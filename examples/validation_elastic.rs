@@ -122,8 +122,8 @@ fn solve(text: &str) -> Result<Solved> {
     };
     let mut capture = Capture::default();
     let outcome = run_path(&model, &settings, &mut capture)?;
-    if !outcome.completed {
-        bail!("run did not complete: {}", outcome.status);
+    if !outcome.completed() {
+        bail!("run did not complete: {}", outcome.status());
     }
     let fields = capture.last.ok_or_else(|| anyhow!("no converged step"))?;
     Ok(Solved {

@@ -312,7 +312,7 @@ fn main() -> Result<()> {
         outcome.newton_iterations,
         outcome.cutbacks
     );
-    println!("| status | {} | | |", outcome.status);
+    println!("| status | {} | | |", outcome.status());
     println!("| wall time (s) | {wall:.1} | | |");
     println!("figures written to {}", out.display());
     Ok(())

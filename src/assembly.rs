@@ -44,8 +44,6 @@ pub enum PointRule<'a> {
     /// The implicit update, except the flagged points take the elastic branch whatever their yield value
     /// (see `solver::newton`).
     Held(&'a [[bool; 2]]),
-    /// IMPL-EX: every point's traction for its prescribed (extrapolated) inelastic increment (m).
-    Extrapolated(&'a [[Vector2<f64>; 2]]),
 }
 
 /// The converged (or trial) response of one interface integration point.
@@ -307,16 +305,7 @@ impl Assembler {
                     point: k,
                     source,
                 };
-                out[k] = if let PointRule::Extrapolated(du) = rule {
-                    let response = model.laws[i]
-                        .extrapolated(&committed[i][k], jump, du[i][k])
-                        .map_err(law_error)?;
-                    PointResult {
-                        response,
-                        jump,
-                        overshoot: 0.0,
-                    }
-                } else if matches!(rule, PointRule::Held(h) if h[i][k]) {
+                out[k] = if matches!(rule, PointRule::Held(h) if h[i][k]) {
                     let (response, overshoot) = model.laws[i]
                         .held_elastic(&committed[i][k], jump)
                         .map_err(law_error)?;

@@ -330,10 +330,10 @@ pub fn measure(h: f64, repeats: usize, method: Method) -> Result<BenchRow, Bench
     let t = Instant::now();
     let outcome = run_path(&model, &settings, &mut crate::run::Silent)?;
     let run_s = t.elapsed().as_secs_f64();
-    if !outcome.completed {
+    if !outcome.completed() {
         return Err(BenchError::Invalid {
             parameter: "case",
-            reason: format!("the elastic run did not complete: {}", outcome.status),
+            reason: format!("the elastic run did not complete: {}", outcome.status()),
         });
     }
     Ok(BenchRow {

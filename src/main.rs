@@ -191,7 +191,7 @@ fn dispatch(command: Command) -> Result<()> {
                     czfem::output::report::final_report(&result.summary, &result.out_dir)
                 );
             }
-            if !result.outcome.completed {
+            if !result.outcome.completed() {
                 bail!("run {}: {}", result.summary.case, result.summary.status);
             }
             Ok(())

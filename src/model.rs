@@ -12,8 +12,7 @@ use crate::case::{
 use crate::element::interface::InterfaceFrame;
 use crate::law::elastic::{Analysis, Elastic};
 use crate::law::gbk::{
-    gbk_extrapolated, gbk_held_elastic, gbk_inelastic_increment, gbk_stored_energy, gbk_update,
-    GbkParams, GbkResponse, GbkState,
+    gbk_held_elastic, gbk_stored_energy, gbk_update, GbkParams, GbkResponse, GbkState,
 };
 use crate::law::spec::{CohesiveSpec, LawKind};
 use crate::law::LawError;
@@ -156,32 +155,6 @@ impl InterfaceLaw {
         match self {
             InterfaceLaw::Gbk(p) => gbk_held_elastic(p, committed, jump),
             InterfaceLaw::Elastic { .. } => Ok((self.update(committed, jump)?, 0.0)),
-        }
-    }
-
-    /// The IMPL-EX response for the extrapolated inelastic increment `du_i` (m); see [`gbk_extrapolated`].
-    pub fn extrapolated(
-        &self,
-        committed: &GbkState,
-        jump: Vector2<f64>,
-        du_i: Vector2<f64>,
-    ) -> Result<GbkResponse, LawError> {
-        match self {
-            InterfaceLaw::Gbk(p) => gbk_extrapolated(p, committed, jump, du_i),
-            InterfaceLaw::Elastic { .. } => self.update(committed, jump),
-        }
-    }
-
-    /// Inelastic increment (m) of a response with `traction` at `jump`; zero for the elastic law.
-    pub fn inelastic_increment(
-        &self,
-        committed: &GbkState,
-        jump: Vector2<f64>,
-        traction: Vector2<f64>,
-    ) -> Vector2<f64> {
-        match self {
-            InterfaceLaw::Gbk(p) => gbk_inelastic_increment(p, committed, jump, traction),
-            InterfaceLaw::Elastic { .. } => Vector2::zeros(),
         }
     }
 

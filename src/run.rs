@@ -11,7 +11,7 @@ use crate::model::{build_model, insert_rule, InterfaceLaw, Model};
 use crate::output;
 use crate::output::summary::{peak_memory_bytes, Summary};
 use crate::solver::path::{
-    run_path, Observer, PathError, PathOutcome, PathSettings, StepRecord, StepView,
+    run_path, Observer, PathError, PathOutcome, PathSettings, StepControl, StepRecord, StepView,
 };
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -142,7 +142,11 @@ fn continuum_platen_rate(case: &Case, mesh: &Mesh) -> Result<Option<f64>, Error>
     let committed = vec![];
     let mut state = crate::solver::newton::State::zero(&model);
     let d_f = system
-        .reference_response(&committed, &mut state)
+        .reference_response(
+            &committed,
+            &mut state,
+            crate::solver::newton::StepKind::Implicit,
+        )
         .map_err(PathError::from)?;
     Ok(Some(d_f[m as usize]))
 }
@@ -242,7 +246,7 @@ pub fn run(case: &Case, options: &RunOptions) -> Result<RunResult, Error> {
     if let Err(e) = &written {
         summary.status = format!(
             "stopped: writing the results failed: {e} (the computation: {})",
-            outcome.status
+            outcome.status()
         );
     }
     summary.wall_s = started.elapsed().as_secs_f64();
@@ -327,14 +331,13 @@ fn record_outcome(
         .get(outcome.peak_step)
         .cloned()
         .unwrap_or_else(|| last.clone());
-    summary.status = outcome.status.clone();
+    summary.status = outcome.status();
     summary.newton_iterations = outcome.newton_iterations;
     summary.cutbacks = outcome.cutbacks;
     summary.accuracy_rejections = outcome.accuracy_rejections;
     summary.loosely_converged_steps = outcome.loose_steps;
     summary.held_elastic_steps = outcome.held_steps;
     summary.held_elastic_points = outcome.held_points;
-    summary.rescue_steps = outcome.rescue_steps.clone();
     summary.relaxation_steps = outcome.relaxation_steps.clone();
     summary.accuracy_unresolved_steps = outcome.accuracy_unresolved_steps.clone();
     summary.nonzeros = writer.nonzeros;
@@ -405,7 +408,7 @@ fn records_fallback() -> StepRecord {
         step: 0,
         lambda: 0.0,
         load_n: 0.0,
-        control_mode: "load",
+        control_mode: StepControl::Mode(crate::solver::control::Mode::Load),
         platen_disp_m: 0.0,
         monitor_m: 0.0,
         dissipated_j: 0.0,

@@ -5,8 +5,7 @@
 //! Sizes: the disc at h = 3 mm, the UCS specimen at h = 4 mm (825 triangles, 1198 interfaces), both as in
 //! their case files except that the coarse UCS runs without relaxation steps (below). The disc takes
 //! relaxation steps (`control.relaxation = true`) where Newton's method cannot converge, and completes to
-//! the 20 % stop (12.8 % of the peak at its last equilibrium, 2026-12-15; with rescue steps instead it had
-//! stopped at 35.9 %). The UCS specimen at 4 mm passes its peak with implicit steps only and is followed to
+//! the 20 % stop (12.8 % of the peak at its last equilibrium). The UCS specimen at 4 mm passes its peak with implicit steps only and is followed to
 //! 43.8 % of it; with relaxation it would go on but reload, its halves wedged against the bonded platens, to
 //! 1.28 × the peak before collapsing, so the coarse UCS is run without it and the committed UCS case on its
 //! own mesh (h = 2.5 mm, about 25 s) is run too. The coarse UCS paths are chaotic (docs/results_ucs.md:
@@ -26,7 +25,7 @@
 //!   run gives the same summary.json (timing and memory fields aside) and the same path.csv.
 //! - UCS: P/(Wt) ≥ 3 × the coarse Brazilian strength; the stiffness lost to the interfaces within the series
 //!   compliance estimate, with the tolerance stated at the test; the effective modulus consistent with it;
-//!   the path passes the peak with implicit steps only (no rescue step) and falls below half of it, with the
+//!   the path passes the peak with implicit steps only and falls below half of it, with the
 //!   energy imbalance below 1 % at every step; the run completes to 20 % of the peak; at the peak more fully
 //!   cracked interfaces are tension-dominated than shear-dominated. The committed bonded UCS completes to
 //!   20 % of the peak with relaxation steps after the peak, their damping below 10 % of the dissipation, the
@@ -586,16 +585,14 @@ fn ucs_passes_its_peak_with_implicit_steps_to_half_of_it() {
     let fraction = final_load_fraction(r);
     let (worst, _) = common::largest_energy_imbalance(records);
     eprintln!(
-        "ucs: peak {:.4e} N/m at step {} of {}, final load {:.1} % of it, {} rescue steps, largest |imbalance| \
+        "ucs: peak {:.4e} N/m at step {} of {}, final load {:.1} % of it, largest |imbalance| \
          {worst:.3e}, status `{}`",
         s.peak_load_N,
         s.peak_step,
         s.steps,
         100.0 * fraction,
-        s.rescue_steps.len(),
         s.status
     );
-    assert!(s.rescue_steps.is_empty(), "rescue steps taken");
     assert!(
         s.peak_step + 10 < records.len(),
         "fewer than 10 steps after the peak"
@@ -644,13 +641,8 @@ fn ucs_frictionless_post_peak_is_traced_to_20_percent_of_the_peak() {
     assert_post_peak_traced("ucs_frictionless", r);
     let (worst, _) = common::largest_energy_imbalance(&r.result.outcome.records);
     eprintln!(
-        "ucs_frictionless: UCS {:.3} MPa, {} rescue steps, largest |imbalance| {worst:.3e}",
-        r.result.summary.ucs_Pa.unwrap_or(f64::NAN) / 1e6,
-        r.result.summary.rescue_steps.len()
-    );
-    assert!(
-        r.result.summary.rescue_steps.is_empty(),
-        "rescue steps taken"
+        "ucs_frictionless: UCS {:.3} MPa, largest |imbalance| {worst:.3e}",
+        r.result.summary.ucs_Pa.unwrap_or(f64::NAN) / 1e6
     );
     assert!(worst < 0.01, "energy imbalance {worst:.3e} exceeds 1 %");
 }

@@ -1,6 +1,5 @@
 //! The default Brazilian disc (`cases/brazilian.toml` on its committed h = 1 mm mesh, 29 260 equations) is
-//! followed past the peak with implicit Newton steps only (`control.rescue = false`, `control.relaxation =
-//! false`) until the load has
+//! followed past the peak with implicit Newton steps only (`control.relaxation = false`) until the load has
 //! fallen below 65 % of the peak (the case's stop edited from 20 % to 65 % to keep the test near one
 //! minute with the multifrontal LU; it took about two with faer's).
 //!
@@ -77,7 +76,6 @@ fn default_disc_completes_to_the_20_percent_stop() {
 fn default_disc_is_followed_implicitly_below_65_percent_of_the_peak() {
     let mut case =
         Case::load(&common::root().join("cases/brazilian.toml")).expect("brazilian.toml loads");
-    case.control.rescue = false;
     case.control.relaxation = false;
     case.stop.load_fraction = Some(0.65);
     let r = common::run_quiet(&case, None, "brazilian_default", "implicit_to_65");
@@ -103,7 +101,7 @@ fn default_disc_is_followed_implicitly_below_65_percent_of_the_peak() {
         "the implicit path stopped at {:.1} % of the peak",
         100.0 * fraction
     );
-    assert!(s.rescue_steps.is_empty() && s.relaxation_steps.is_empty());
+    assert!(s.relaxation_steps.is_empty());
     assert!(fraction < 0.65, "{fraction}");
     // the Brazilian strength of the default run (README, Results): 2P/(πDt) = 1.940 MPa = 0.97 σt0
     let strength = s.brazilian_strength_Pa.expect("brazilian strength");

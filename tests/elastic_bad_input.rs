@@ -195,6 +195,14 @@ const EXPECTED: &[(&str, &[&str])] = &[
         &["`stop.crack_span`", "set control.platen"],
     ),
     (
+        "rescue_removed",
+        &[
+            "`control.rescue`",
+            "rescue (IMPL-EX) steps were removed",
+            "relaxation = true",
+        ],
+    ),
+    (
         "toml_syntax",
         &["TOML parse error at line 39", "invalid array"],
     ),

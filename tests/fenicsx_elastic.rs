@@ -87,7 +87,7 @@ fn run(insert: &str, alpha: f64) -> (Model, Solution, f64) {
         sol.outcome.records.len(),
         2,
         "one step: {:?}",
-        sol.outcome.status
+        sol.outcome.status()
     );
     let jaw = &model.platens[model.platen("jaw").expect("jaw platen")];
     let m = jaw.master.expect("master") as usize;

@@ -331,7 +331,7 @@ fn load_deflection_and_cmod_match_fenicsx() {
     let run = fine();
     let r = reference();
     let o = &run.outcome;
-    assert!(o.completed, "status {}", o.status);
+    assert!(o.completed(), "status {}", o.status());
     let last = run.steps.last().expect("steps");
     assert!(
         last.load < 0.05 * r.peak * 1.01,
@@ -463,7 +463,7 @@ fn dissipation_ledger_improves_with_the_step() {
     case.control.targets = Some(targets.iter().step_by(2).copied().collect());
     case.control.initial_increment = Some(3e-6);
     let coarse = run_case(&case);
-    assert!(coarse.outcome.completed, "{}", coarse.outcome.status);
+    assert!(coarse.outcome.completed(), "{}", coarse.outcome.status());
     // Compare at a deflection both runs reached, on a step of both.
     let delta = 7.5e-4;
     let at = |run: &Run| {

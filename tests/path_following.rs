@@ -204,7 +204,7 @@ fn report(r: &Run) {
         o.loose_steps,
         o.mode_switches,
         r.wall_s,
-        o.status
+        o.status()
     );
 }
 
@@ -352,8 +352,8 @@ fn bar_auto(file: &str, snaps_back: bool) {
         r.tag
     );
     let o = &r.outcome;
-    assert!(o.completed, "{}: {}", r.tag, o.status);
-    assert_eq!(o.status, "completed");
+    assert!(o.completed(), "{}: {}", r.tag, o.status());
+    assert_eq!(o.status(), "completed");
     assert_records_intact(&r);
     let (d, df) = assert_on_curve(&r, &bar);
     let imb = assert_ledger(&r);
@@ -472,15 +472,15 @@ fn load_and_displacement_control_stop_cleanly_at_the_limit_point() {
         let o = &r.outcome;
         let tag = &r.tag;
         assert!(
-            !o.completed,
+            !o.completed(),
             "{tag}: completed through a snap-back under {mode} control?"
         );
         assert!(
-            o.status.starts_with("stopped: ")
-                && o.status.contains("did not converge")
-                && o.status.contains(hint),
+            o.status().starts_with("stopped: ")
+                && o.status().contains("did not converge")
+                && o.status().contains(hint),
             "{tag}: status `{}`",
-            o.status
+            o.status()
         );
         assert!(
             o.cutbacks > c.control.max_cutbacks,
@@ -552,7 +552,7 @@ fn relaxation_passes_the_snap_back_under_displacement_control() {
     );
     let bar = analytic_bar(&c, &r.model);
     let (o, tag) = (&r.outcome, &r.tag);
-    assert!(o.completed, "{tag}: status `{}`", o.status);
+    assert!(o.completed(), "{tag}: status `{}`", o.status());
     assert_records_intact(&r);
     let ledger = assert_ledger(&r);
     // nothing changes before relaxation is needed: the steps up to the peak are the plain run's
@@ -629,7 +629,7 @@ fn displacement_control_passes_the_bar_without_snap_back() {
     );
     let r = run("bar_no_snapback, displacement", &c);
     let bar = analytic_bar(&c, &r.model);
-    assert!(r.outcome.completed, "{}: {}", r.tag, r.outcome.status);
+    assert!(r.outcome.completed(), "{}: {}", r.tag, r.outcome.status());
     assert_records_intact(&r);
     assert_on_curve(&r, &bar);
     assert_ledger(&r);
@@ -648,10 +648,10 @@ fn displacement_control_passes_the_bar_without_snap_back() {
     let bar = analytic_bar(&c, &r.model);
     let o = &r.outcome;
     assert!(
-        o.completed && o.status == "completed",
+        o.completed() && o.status() == "completed",
         "{}: {}",
         r.tag,
-        o.status
+        o.status()
     );
     assert_records_intact(&r);
     assert_on_curve(&r, &bar);
@@ -726,7 +726,7 @@ fn identical_runs_are_bit_identical() {
             "{file}: step counts"
         );
         assert_same_steps(&a, &b, 0..a.outcome.records.len());
-        assert_eq!(a.outcome.status, b.outcome.status);
+        assert_eq!(a.outcome.status(), b.outcome.status());
         assert_eq!(a.outcome.newton_iterations, b.outcome.newton_iterations);
         assert_eq!(a.outcome.cutbacks, b.outcome.cutbacks);
     }
@@ -842,8 +842,8 @@ fn failed_attempts_leave_no_trace() {
     assert_eq!(a.outcome.cutbacks, b.outcome.cutbacks + 1);
     assert_eq!(a.outcome.records.len(), b.outcome.records.len());
     assert_same_steps(&a, &b, 0..a.outcome.records.len());
-    assert_eq!(a.outcome.status, b.outcome.status);
-    assert!(!a.outcome.completed && a.outcome.records.len() >= 3);
+    assert_eq!(a.outcome.status(), b.outcome.status());
+    assert!(!a.outcome.completed() && a.outcome.records.len() >= 3);
 
     let c = bar_first_load_step("auto", "6e4");
     let d = bar_first_load_step("auto", "3e4");
@@ -860,7 +860,7 @@ fn failed_attempts_leave_no_trace() {
         assert_records_intact(r);
         assert_ledger(r);
     }
-    assert!(c.outcome.completed && d.outcome.completed);
+    assert!(c.outcome.completed() && d.outcome.completed());
     let diff = max_record_difference(&c, &d);
     assert!(
         diff <= ROUND_OFF_TOL,
@@ -940,7 +940,7 @@ fn rejected_steps_leave_no_trace() {
     );
     let bar = analytic_bar(&c, &a.model);
     for r in [&a, &b] {
-        assert!(r.outcome.completed, "{}: {}", r.tag, r.outcome.status);
+        assert!(r.outcome.completed(), "{}: {}", r.tag, r.outcome.status());
         assert_records_intact(r);
         assert_ledger(r);
         assert_on_curve(r, &bar);
@@ -1011,7 +1011,7 @@ fn forced_cut_backs_keep_the_steps_before_the_cut() {
         "[rollback, mid-run] steps 0..{k} bit-identical; then {} more steps, {} cut-backs, status {}",
         a.outcome.records.len() - k,
         a.outcome.cutbacks,
-        a.outcome.status
+        a.outcome.status()
     );
 }
 
@@ -1026,9 +1026,9 @@ fn multi_crack_block_is_traced_past_its_peak() {
     let o = &r.outcome;
     let tag = &r.tag;
     assert!(
-        o.completed && o.status == "completed",
+        o.completed() && o.status() == "completed",
         "{tag}: {}",
-        o.status
+        o.status()
     );
     assert_records_intact(&r);
     let imb = assert_ledger(&r);
@@ -1169,7 +1169,7 @@ fn relaxation_completes_the_multi_crack_variants_that_stop_without_it() {
             &case("multi_crack.toml", &[(line, &scatter)]),
         );
         assert!(
-            !plain.outcome.completed,
+            !plain.outcome.completed(),
             "multi_crack, cov {cov}: completes without relaxation: known issue 2 is gone, update the docs"
         );
         let edits = [
@@ -1179,7 +1179,7 @@ fn relaxation_completes_the_multi_crack_variants_that_stop_without_it() {
         let c = case("multi_crack.toml", &edits);
         let r = run(&format!("multi_crack, cov {cov}, relaxation"), &c);
         let (o, tag) = (&r.outcome, &r.tag);
-        assert!(o.completed, "{tag}: {}", o.status);
+        assert!(o.completed(), "{tag}: {}", o.status());
         assert_records_intact(&r);
         let imb = assert_ledger(&r);
         let first = *o.relaxation_steps.first().expect("relaxation steps");
@@ -1210,14 +1210,14 @@ fn relaxation_completes_the_multi_crack_variants_that_stop_without_it() {
 /// reference load is the undamped one divided by `1 + γ` (both to 1e-10).
 #[test]
 fn relaxation_damping_is_the_elastic_stiffness_in_force_and_matrix() {
-    use czfem::solver::newton::{Relaxation, State, System};
+    use czfem::solver::newton::{State, StepKind, System};
     let c = case("bar_snapback.toml", &[]);
     let model = czfem::run::prepare(&c, None, None).expect("model");
     let mut system = System::new(&model).expect("system");
     let committed = vec![[czfem::law::gbk::GbkState::default(); 2]; model.mesh.interfaces.len()];
     let mut zero = State::zero(&model);
     let d0 = system
-        .reference_response(&committed, &mut zero)
+        .reference_response(&committed, &mut zero, StepKind::Implicit)
         .expect("elastic response");
     system.capture_damping();
     // a small elastic increment along the undamped response
@@ -1236,11 +1236,12 @@ fn relaxation_damping_is_the_elastic_stiffness_in_force_and_matrix() {
         internal(&mut system, &mut moved),
     );
     let gamma = 0.7;
-    system.relaxation = Some(Relaxation {
+    let origin_a = vec![0.0; n];
+    let kind = StepKind::Relaxed {
         gamma,
-        origin: vec![0.0; n],
-    });
-    let damping = system.damping_force(&moved.a);
+        origin: &origin_a,
+    };
+    let damping = system.damping_force(kind, &moved.a);
     let norm = f1.iter().map(|v| v.abs()).fold(0.0f64, f64::max);
     for e in 0..n {
         let expected = gamma * (f1[e] - f0[e]);
@@ -1252,7 +1253,7 @@ fn relaxation_damping_is_the_elastic_stiffness_in_force_and_matrix() {
     }
     let mut origin = State::zero(&model);
     let d1 = system
-        .reference_response(&committed, &mut origin)
+        .reference_response(&committed, &mut origin, kind)
         .expect("damped response");
     let big = d0.iter().map(|v| v.abs()).fold(0.0f64, f64::max);
     for e in 0..n {

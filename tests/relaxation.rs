@@ -1,6 +1,6 @@
 //! Relaxation steps (`control.relaxation = true`, `solver::path::RELAX_AFTER_ATTEMPTS`) on the coarse
 //! Brazilian disc: `cases/brazilian.toml` remeshed at h = 4 mm by gmsh (which must be on PATH), once with
-//! relaxation and once with neither relaxation nor rescue steps. Units: N, m, J.
+//! relaxation and once without. Units: N, m, J.
 //!
 //! Without relaxation Newton's method stops in the post-peak ("could not be completed by any control
 //! mode", 54 % of the peak when measured on 2026-12-15): points of the process zone switch between loading
@@ -25,7 +25,7 @@ const SIZE: f64 = 4e-3;
 
 fn coarse(relaxation: bool) -> RunResult {
     let tag = if relaxation { "relaxation" } else { "plain" };
-    common::coarse_disc(SIZE, false, relaxation, "relaxation", tag)
+    common::coarse_disc(SIZE, relaxation, "relaxation", tag)
 }
 
 #[test]

@@ -147,7 +147,7 @@ fn check(path: &Path, leaf_path: &[String], new: &toml::Value) -> Result<(), Str
                     s.status
                 ));
             }
-            if r.outcome.completed {
+            if r.outcome.completed() {
                 let ok = s.status == "completed" && s.energy_imbalance_max_rel <= IMBALANCE;
                 if !ok {
                     return Err(format!(

@@ -47,7 +47,7 @@ fn summary(o: &PathOutcome) -> (f64, f64, f64) {
 /// The shipped case's own run: the reference of the others.
 fn reference() -> (f64, f64, f64) {
     let o = run(&mode_i());
-    assert!(o.completed, "{}", o.status);
+    assert!(o.completed(), "{}", o.status());
     summary(&o)
 }
 
@@ -58,8 +58,8 @@ fn a_huge_first_increment_is_cut_below_the_target_and_gives_the_reference_path()
     case.control.initial_increment = Some(1e10);
     let o = run(&case);
     let (d, peak, imb) = summary(&o);
-    eprintln!("initial_increment 1e10: {} — D {d:.6} J (reference {d_ref:.6}), peak {peak:.6e} N, imbalance {imb:.2e}", o.status);
-    assert!(o.completed, "{}", o.status);
+    eprintln!("initial_increment 1e10: {} — D {d:.6} J (reference {d_ref:.6}), peak {peak:.6e} N, imbalance {imb:.2e}", o.status());
+    assert!(o.completed(), "{}", o.status());
     assert!(
         (d - d_ref).abs() <= 1e-3 * d_ref,
         "dissipated {d} J, reference {d_ref} J"
@@ -78,9 +78,9 @@ fn the_path_does_not_depend_on_the_scale_of_the_reference_force() {
         let (d, peak, _) = summary(&o);
         eprintln!(
             "force {force:e}: {} — peak {peak:.6e} N, D {d:.6} J",
-            o.status
+            o.status()
         );
-        assert!(o.completed, "force {force:e}: {}", o.status);
+        assert!(o.completed(), "force {force:e}: {}", o.status());
         assert!(
             (peak - peak_ref).abs() <= 1e-9 * peak_ref,
             "force {force:e}: peak {peak} N, reference {peak_ref} N"
@@ -126,7 +126,7 @@ fn setup_error(case: &Case) -> String {
     };
     match run_path(&model, &settings, &mut Quiet) {
         Err(e) => e.to_string(),
-        Ok(o) => panic!("the run was not refused: {}", o.status),
+        Ok(o) => panic!("the run was not refused: {}", o.status()),
     }
 }
 

@@ -47,7 +47,7 @@ fn the_run_stops_at_the_first_step_whose_main_crack_spans_the_limit() {
         1e3 * crack.to_m,
         crack.span_fraction()
     );
-    assert!(r.outcome.completed, "{}", s.status);
+    assert!(r.outcome.completed(), "{}", s.status);
     assert!(crack.span_fraction() >= SPAN);
     assert!(last.step > s.peak_step, "stopped before the peak");
     // The equilibrium before, read back from its VTU: a main crack shorter than the limit (or none).

@@ -499,16 +499,15 @@ pub struct ControlSpec {
     /// first order; this bounds the accumulated imbalance to about this fraction of the dissipated energy).
     #[serde(default = "default_energy_tolerance")]
     pub energy_tolerance: f64,
-    /// Rescue steps: when Newton's method fails at a step (8 attempts) or the path creeps (10 steps without
-    /// progress), take one IMPL-EX step instead of stopping (`solver::path::RESCUE_AFTER_ATTEMPTS`). Off by
-    /// default: a rescue step is first-order accurate and its imbalance enters the energy ledger.
-    #[serde(default)]
-    pub rescue: bool,
-    /// Relaxation steps: when Newton's method fails at a step (8 attempts), hold the control quantity and
+    /// Relaxation steps: when Newton's method fails at a step (6 attempts), hold the control quantity and
     /// relax the structure to the next equilibrium by damped pseudo-time steps, the energy the damping
-    /// absorbs booked in the ledger (`solver::path::RELAX_AFTER_ATTEMPTS`). Takes precedence over `rescue`.
+    /// absorbs booked in the ledger (`solver::path::RELAX_AFTER_ATTEMPTS`).
     #[serde(default)]
     pub relaxation: bool,
+    /// The removed key `rescue` (IMPL-EX rescue steps), kept only to refuse it with a message that says
+    /// what replaces it ([`Case::validate`]); never written.
+    #[serde(default, skip_serializing)]
+    pub rescue: Option<toml::Value>,
 }
 
 fn default_tolerance() -> f64 {
@@ -551,8 +550,8 @@ impl Default for ControlSpec {
             max_cutbacks: default_max_cutbacks(),
             dissipation_threshold: None,
             energy_tolerance: default_energy_tolerance(),
-            rescue: false,
             relaxation: false,
+            rescue: None,
         }
     }
 }
@@ -947,6 +946,13 @@ impl Case {
         }
         self.validate_tolerances()?;
         let c = &self.control;
+        if c.rescue.is_some() {
+            return Err(self.invalid(
+                "control.rescue",
+                "rescue (IMPL-EX) steps were removed: remove the key; `relaxation = true` passes the \
+                 states where Newton's method fails without their first-order error",
+            ));
+        }
         if let Some(v) = c.initial_increment {
             if !(v.is_finite() && v != 0.0) {
                 return Err(self.invalid("control.initial_increment", "must be finite and nonzero"));

@@ -22,13 +22,6 @@ pub fn final_report(s: &Summary, out_dir: &Path) -> String {
         s.newton_iterations as f64 / s.steps.max(1) as f64,
         s.cutbacks
     );
-    if let (Some(first), Some(last)) = (s.rescue_steps.first(), s.rescue_steps.last()) {
-        let _ = writeln!(
-            t,
-            "  rescue      {} rescue steps (IMPL-EX), steps {first}–{last}",
-            s.rescue_steps.len()
-        );
-    }
     if let (Some(first), Some(last)) = (s.relaxation_steps.first(), s.relaxation_steps.last()) {
         let _ = writeln!(
             t,

@@ -42,8 +42,6 @@ pub struct Summary {
     /// Point-steps (failed attempts included) in which a fully damaged point kept its secant tangent after flipping between pieces of
     /// its law (`solver::newton::FREEZE_SECANT_AFTER_FLIPS`).
     pub frozen_secant_points: usize,
-    /// Steps taken as rescue steps (IMPL-EX, `control.rescue`), in order.
-    pub rescue_steps: Vec<usize>,
     /// Relaxation steps (`control.relaxation`; damped steps at a held control value, not equilibria), in
     /// order, and the energy their damping absorbed (J): dissipated in the snaps they pass.
     pub relaxation_steps: Vec<usize>,

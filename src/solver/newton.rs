@@ -10,7 +10,7 @@ use crate::assembly::{Assembler, AssemblyError, Energies, PointResult, PointRule
 use crate::law::gbk::{GbkState, Regime};
 use crate::linsolve::{LuSolver, Pattern, SolveError};
 use crate::model::{InterfaceLaw, Model};
-use nalgebra::{Matrix2, Vector2};
+use nalgebra::Matrix2;
 
 /// Why a step's iterations failed (the step is then rolled back and cut).
 #[derive(Debug, thiserror::Error)]
@@ -109,32 +109,27 @@ pub struct System<'m> {
     frozen: Vec<[Option<Matrix2<f64>>; 2]>,
     /// Point-steps with a frozen secant, over the run.
     pub frozen_secants: usize,
-    /// IMPL-EX: when set, every point takes its prescribed inelastic increment (m) instead of the implicit
-    /// update ([`PointRule::Extrapolated`]); see [`Self::implicit_update`].
-    pub extrapolation: Option<Vec<[Vector2<f64>; 2]>>,
-    /// Relaxation: when set, the iteration solves the damped equilibrium of a relaxation step
-    /// ([`Relaxation`]).
-    pub relaxation: Option<Relaxation>,
     /// The damping matrix `C` of relaxation steps: the initial (elastic) tangent, in pattern order (N/m;
     /// [`Self::capture_damping`]).
     damping: Vec<f64>,
     /// `γ (a − a₀)` and the damping force (N per equation) of the current evaluation, reused.
     damping_scratch: (Vec<f64>, Vec<f64>),
-    f_scratch: Vec<f64>,
 }
 
-/// A relaxation step: pseudo-time Euler on damped equilibrium `λ f̂ + f_c − f_int(a) − γ C (a − a₀) = 0`, with
-/// `C` the elastic tangent (stiffness-proportional damping) and `γ ≥ 0` the (dimensionless) damping. The
-/// damping force `γ C (a − a₀)` is the out-of-balance force left at the end of the step; it vanishes at
-/// equilibrium. With `C` the elastic stiffness the iteration matrix `K_T + γ C` is positive definite once `γ`
-/// exceeds the ratio of the steepest softening slopes to the interface stiffness (about 1e-3 here), and the
-/// load still reaches the control's monitor through `C` however large `γ` is (a diagonal damping would
-/// decouple them and make the bordered constraint singular).
-#[derive(Clone, Debug)]
-pub struct Relaxation {
-    pub gamma: f64,
-    /// Unknowns at the start of the step (m).
-    pub origin: Vec<f64>,
+/// The kind of step [`System::iterate`] solves, passed with every call (the system keeps no step mode).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StepKind<'a> {
+    /// Equilibrium `λ f̂ + f_c − f_int(a) = 0`, the law updated implicitly at every point.
+    Implicit,
+    /// A relaxation step: pseudo-time Euler on damped equilibrium `λ f̂ + f_c − f_int(a) − γ C (a − a₀) = 0`,
+    /// with `C` the elastic tangent (stiffness-proportional damping, [`System::capture_damping`]), `γ ≥ 0` the
+    /// (dimensionless) damping and `a₀ = origin` the unknowns at the start of the step (m). The damping
+    /// force `γ C (a − a₀)` is the out-of-balance force left at the end of the step; it vanishes at
+    /// equilibrium. With `C` the elastic stiffness the iteration matrix `K_T + γ C` is positive definite once
+    /// `γ` exceeds the ratio of the steepest softening slopes to the interface stiffness (about 1e-3 here),
+    /// and the load still reaches the control's monitor through `C` however large `γ` is (a diagonal damping
+    /// would decouple them and make the bordered constraint singular).
+    Relaxed { gamma: f64, origin: &'a [f64] },
 }
 
 /// A trial (or converged) state.
@@ -186,11 +181,8 @@ impl<'m> System<'m> {
             piece_flips: vec![[0; 2]; model.mesh.interfaces.len()],
             frozen: vec![[None; 2]; model.mesh.interfaces.len()],
             frozen_secants: 0,
-            extrapolation: None,
-            relaxation: None,
             damping: Vec::new(),
             damping_scratch: (Vec::new(), Vec::new()),
-            f_scratch: vec![0.0; 2 * model.nodes()],
         })
     }
 
@@ -202,7 +194,7 @@ impl<'m> System<'m> {
         state: &mut State,
         matrix: bool,
     ) -> Result<(f64, f64), NewtonFailure> {
-        self.evaluate_against(committed, state, matrix, None)
+        self.evaluate_against(committed, state, matrix, None, StepKind::Implicit)
     }
 
     /// [`Self::evaluate`]; with `previous` (the point results of the previous iterate), a point whose regime
@@ -223,14 +215,15 @@ impl<'m> System<'m> {
         state: &mut State,
         matrix: bool,
         previous: Option<&[[PointResult; 2]]>,
+        kind: StepKind<'_>,
     ) -> Result<(f64, f64), NewtonFailure> {
         let t0 = std::time::Instant::now();
         let model = self.model;
         model.dofs.expand(&state.a, &mut self.u_full);
-        let rule = match &self.extrapolation {
-            Some(du) => PointRule::Extrapolated(du),
-            None if self.n_held > 0 => PointRule::Held(&self.held),
-            None => PointRule::Implicit,
+        let rule = if self.n_held > 0 {
+            PointRule::Held(&self.held)
+        } else {
+            PointRule::Implicit
         };
         self.assembler
             .update_points(model, committed, &self.u_full, &mut state.points, rule)?;
@@ -264,13 +257,13 @@ impl<'m> System<'m> {
             self.assembler
                 .assemble(model, &self.u_full, &state.points, &mut self.f_full, values);
         model.dofs.gather(&self.f_full, &mut self.f_int);
-        if let Some(relax) = &self.relaxation {
+        if let StepKind::Relaxed { gamma, origin } = kind {
             // computed apart, then added: the force is the one `damping_force` reports, to the bit
             let (dx, force) = &mut self.damping_scratch;
             damping_force_into(
                 &self.assembler.pattern,
                 &self.damping,
-                relax,
+                (gamma, origin),
                 &state.a,
                 dx,
                 force,
@@ -280,7 +273,7 @@ impl<'m> System<'m> {
                 .zip(force.iter())
                 .for_each(|(f, d)| *f += d);
             if matrix {
-                let g = relax.gamma;
+                let g = gamma;
                 self.values
                     .iter_mut()
                     .zip(&self.damping)
@@ -303,35 +296,6 @@ impl<'m> System<'m> {
             return Ok((scaled_norm(self.residual.iter().copied()), scaled_norm(ext)));
         }
         Ok((rr.sqrt(), ff.sqrt()))
-    }
-
-    /// Replaces the point results and energies of a state converged under IMPL-EX ([`Self::extrapolation`])
-    /// by the implicit update at its jumps: the states and dissipation to commit. The internal force
-    /// `f_full` stays the extrapolated one, which the loads balance (the external work is computed with it).
-    pub fn implicit_update(
-        &mut self,
-        committed: &[[GbkState; 2]],
-        state: &mut State,
-    ) -> Result<(), NewtonFailure> {
-        let t0 = std::time::Instant::now();
-        let model = self.model;
-        model.dofs.expand(&state.a, &mut self.u_full);
-        self.assembler.update_points(
-            model,
-            committed,
-            &self.u_full,
-            &mut state.points,
-            PointRule::Implicit,
-        )?;
-        state.energies = self.assembler.assemble(
-            model,
-            &self.u_full,
-            &state.points,
-            &mut self.f_scratch,
-            None,
-        );
-        self.time_assembly += t0.elapsed().as_secs_f64();
-        Ok(())
     }
 
     /// Factorises the last assembled tangent and solves `K [d_f | d_r] = [f̂ | r]`; returns `(d_f, d_r)`.
@@ -422,16 +386,17 @@ impl<'m> System<'m> {
         })
     }
 
-    /// The damping force `γ C (a − a₀)` (N per equation) of the relaxation at unknowns `a`; empty without one.
-    pub fn damping_force(&self, a: &[f64]) -> Vec<f64> {
-        let Some(r) = &self.relaxation else {
+    /// The damping force `γ C (a − a₀)` (N per equation) of a relaxation step at unknowns `a`; empty for an
+    /// implicit step.
+    pub fn damping_force(&self, kind: StepKind<'_>, a: &[f64]) -> Vec<f64> {
+        let StepKind::Relaxed { gamma, origin } = kind else {
             return Vec::new();
         };
         let (mut dx, mut y) = (Vec::new(), Vec::new());
         damping_force_into(
             &self.assembler.pattern,
             &self.damping,
-            r,
+            (gamma, origin),
             a,
             &mut dx,
             &mut y,
@@ -439,13 +404,15 @@ impl<'m> System<'m> {
         y
     }
 
-    /// Solves `K_T d = f̂` at `state` (the tangent response to the reference load).
+    /// Solves `K d = f̂` at `state` (the tangent response to the reference load), with `K = K_T` for an
+    /// implicit step and `K_T + γ C` for a relaxed one.
     pub fn reference_response(
         &mut self,
         committed: &[[GbkState; 2]],
         state: &mut State,
+        kind: StepKind<'_>,
     ) -> Result<Vec<f64>, NewtonFailure> {
-        self.evaluate(committed, state, true)?;
+        self.evaluate_against(committed, state, true, None, kind)?;
         let (df, _) = self.solve_bordered()?;
         Ok(df.to_vec())
     }
@@ -460,8 +427,9 @@ impl<'m> System<'m> {
         constraint: &Constraint<'_>,
         settings: &NewtonSettings,
         previous: Option<&[[PointResult; 2]]>,
+        kind: StepKind<'_>,
     ) -> Result<(f64, Linearised), NewtonFailure> {
-        let (rnorm, fnorm) = self.evaluate_against(committed, state, true, previous)?;
+        let (rnorm, fnorm) = self.evaluate_against(committed, state, true, previous, kind)?;
         let scale = fnorm.max(settings.force_floor);
         let rel = rnorm / scale.max(f64::MIN_POSITIVE);
         if !rel.is_finite() || !scale.is_finite() {
@@ -482,7 +450,9 @@ impl<'m> System<'m> {
     /// Iterates from `state` (the predictor, relative to the committed `start`) until the residual and the
     /// constraint converge. Each correction is damped by backtracking (halving, up to 4 times) when it
     /// does not decrease `rel + |g|/scale(g)`: softening points switching branch make full Newton steps
-    /// overshoot. On failure `state` is left in an undefined trial state; the caller restores it.
+    /// overshoot. `kind` is the kind of step solved. On failure `state` is left in an undefined trial
+    /// state; the caller restores it.
+    #[allow(clippy::too_many_arguments)]
     pub fn iterate(
         &mut self,
         committed: &[[GbkState; 2]],
@@ -490,6 +460,7 @@ impl<'m> System<'m> {
         state: &mut State,
         constraint: &Constraint<'_>,
         settings: &NewtonSettings,
+        kind: StepKind<'_>,
     ) -> Result<Converged, NewtonFailure> {
         let n = self.model.dofs.n_eq;
         self.held.iter_mut().for_each(|h| *h = [false; 2]);
@@ -504,7 +475,7 @@ impl<'m> System<'m> {
         let merit =
             |rel: f64, lin: &Linearised| rel + lin.g.abs() / lin.scale.max(f64::MIN_POSITIVE);
         let (mut rel, mut lin) =
-            self.measure(committed, start, state, constraint, settings, None)?;
+            self.measure(committed, start, state, constraint, settings, None, kind)?;
         let mut first = None;
         let mut history: Vec<f64> = Vec::new();
         let mut delta_a = vec![0.0; n];
@@ -593,6 +564,7 @@ impl<'m> System<'m> {
                     constraint,
                     settings,
                     Some(&base.points),
+                    kind,
                 ) {
                     Ok((r, l)) => {
                         let m = merit(r, &l);
@@ -625,6 +597,7 @@ impl<'m> System<'m> {
                     constraint,
                     settings,
                     Some(&base.points),
+                    kind,
                 )?;
                 rel = r;
                 lin = l;
@@ -634,7 +607,8 @@ impl<'m> System<'m> {
                 && self.hold_flipping_points(&state.points, &base.points)
             {
                 // the residual changes with the held points: measure it again
-                let (r, l) = self.measure(committed, start, state, constraint, settings, None)?;
+                let (r, l) =
+                    self.measure(committed, start, state, constraint, settings, None, kind)?;
                 rel = r;
                 lin = l;
             }
@@ -739,13 +713,13 @@ impl System<'_> {
     }
 }
 
-/// The damping force `γ C (a − a₀)` of `relax` into `out` (N per equation; resized), by
+/// The damping force `γ C (a − a₀)` of `(γ, a₀) = relax` into `out` (N per equation; resized), by
 /// [`Pattern::mul_vec`] of `C` with `dx = γ (a − a₀)` (resized); `damping` holds `C` in the order of
 /// `pattern` ([`System::capture_damping`]).
 fn damping_force_into(
     pattern: &Pattern,
     damping: &[f64],
-    relax: &Relaxation,
+    relax: (f64, &[f64]),
     a: &[f64],
     dx: &mut Vec<f64>,
     out: &mut Vec<f64>,
@@ -755,11 +729,8 @@ fn damping_force_into(
         "System::capture_damping must be called before a relaxation step"
     );
     dx.clear();
-    dx.extend(
-        a.iter()
-            .zip(&relax.origin)
-            .map(|(a, o)| relax.gamma * (a - o)),
-    );
+    let (gamma, origin) = relax;
+    dx.extend(a.iter().zip(origin).map(|(a, o)| gamma * (a - o)));
     out.resize(pattern.n, 0.0);
     pattern.mul_vec(damping, dx, out);
 }

@@ -109,9 +109,9 @@ pub fn solve(model: &Model, case: &Case) -> Solution {
     let outcome =
         run_path(model, &settings, &mut capture).unwrap_or_else(|e| panic!("run_path failed: {e}"));
     assert!(
-        outcome.completed,
+        outcome.completed(),
         "run did not complete: {}",
-        outcome.status
+        outcome.status()
     );
     let c = capture
         .last
@@ -377,19 +377,12 @@ pub fn largest_energy_imbalance(records: &[StepRecord]) -> (f64, usize) {
 }
 
 /// `cases/brazilian.toml` remeshed by gmsh (which must be on PATH; the test fails otherwise) at `size` (m),
-/// with `control.rescue` and `control.relaxation` as given, run by [`run_quiet`] into `group/tag`.
-pub fn coarse_disc(
-    size: f64,
-    rescue: bool,
-    relaxation: bool,
-    group: &str,
-    tag: &str,
-) -> czfem::run::RunResult {
+/// with `control.relaxation` as given, run by [`run_quiet`] into `group/tag`.
+pub fn coarse_disc(size: f64, relaxation: bool, group: &str, tag: &str) -> czfem::run::RunResult {
     if let Err(e) = czfem::mesh::gmsh_version() {
         panic!("this test needs the gmsh command on PATH: {e}");
     }
     let mut case = Case::load(&root().join("cases/brazilian.toml")).expect("brazilian.toml loads");
-    case.control.rescue = rescue;
     case.control.relaxation = relaxation;
     run_quiet(&case, Some(size), group, tag)
 }

@@ -331,15 +331,15 @@ pub fn run_fe(text: &str, mesh: &Mesh) -> FeRun {
     };
     let outcome = run_path(&model, &settings, &mut rec).unwrap_or_else(|e| panic!("{e}"));
     assert!(
-        outcome.completed,
+        outcome.completed(),
         "FE run did not complete: {}\nsolver messages:\n{}\n--- case ---\n{text}",
-        outcome.status,
+        outcome.status(),
         rec.messages.join("\n")
     );
     let area = area_of(&model);
     FeRun {
         model,
-        status: outcome.status,
+        status: outcome.status(),
         steps: rec.steps,
         area,
     }
@@ -406,6 +406,7 @@ pub fn run_stepped(text: &str, mesh: &Mesh, loading: &Loading) -> FeRun {
                 &mut state,
                 &Constraint::Load { target: 0.0 },
                 &s0,
+                czfem::solver::newton::StepKind::Implicit,
             )
             .unwrap_or_else(|e| panic!("initial equilibrium: {e}"));
         for (q, p) in committed.iter_mut().zip(&state.points) {
@@ -439,7 +440,9 @@ pub fn run_stepped(text: &str, mesh: &Mesh, loading: &Loading) -> FeRun {
                 step,
                 lambda: state.lambda,
                 load_n: state.lambda * force.abs(),
-                control_mode: "displacement",
+                control_mode: czfem::solver::path::StepControl::Mode(
+                    czfem::solver::control::Mode::Displacement,
+                ),
                 platen_disp_m: value * force.signum(),
                 monitor_m: value,
                 dissipated_j: dissipated,
@@ -477,6 +480,7 @@ pub fn run_stepped(text: &str, mesh: &Mesh, loading: &Loading) -> FeRun {
                 &mut trial,
                 &Constraint::Linear { c: &c, target: d },
                 &s,
+                czfem::solver::newton::StepKind::Implicit,
             ) {
                 Ok(converged) => {
                     let iterations = converged.iterations;

@@ -234,35 +234,6 @@ pub fn gbk_held_elastic(
     Ok((elastic_response(p, committed, &tr), f_tr))
 }
 
-/// The IMPL-EX response (Oliver, Huespe & Cante 2008) for a prescribed inelastic increment `du_i` (m), the
-/// last step's increment extrapolated: `t = t_tr(u) − K du_i` with `K = diag(k_n, k_s)`, tangent the
-/// elastic rule's `diag(k_nn, k_s)`. Linear in the jump on each branch of the elastic rule, so the global
-/// step is (almost) a linear solve. The state and dissipation are the committed ones: after the step the
-/// implicit [`gbk_update`] at the converged jump gives the state to commit.
-pub fn gbk_extrapolated(
-    p: &GbkParams,
-    committed: &GbkState,
-    jump: Vector2<f64>,
-    du_i: Vector2<f64>,
-) -> Result<GbkResponse, LawError> {
-    check_input(p, committed, &jump)?;
-    let tr = elastic_rule(p, committed, &jump);
-    let mut r = elastic_response(p, committed, &tr);
-    r.traction -= Vector2::new(p.kn * du_i.x, p.ks * du_i.y);
-    Ok(r)
-}
-
-/// The inelastic increment `Δu_i = K⁻¹(t_tr − t)` (m) of a response with traction `traction` at `jump` from
-/// `committed` (zero for an elastic response): what [`gbk_extrapolated`] extrapolates.
-pub fn gbk_inelastic_increment(
-    p: &GbkParams,
-    committed: &GbkState,
-    jump: Vector2<f64>,
-    traction: Vector2<f64>,
-) -> Vector2<f64> {
-    inelastic_jump(p, elastic_rule(p, committed, &jump).t, traction)
-}
-
 /// `K⁻¹(t_tr − t)` (m), `K = diag(k_n, k_s)`.
 fn inelastic_jump(p: &GbkParams, t_tr: Vector2<f64>, t: Vector2<f64>) -> Vector2<f64> {
     Vector2::new((t_tr.x - t.x) / p.kn, (t_tr.y - t.y) / p.ks)
@@ -480,49 +451,6 @@ mod tests {
         assert!(
             kc > 0.1 * p.kn && ko.abs() < 1e-3 * p.kn,
             "{kc:e} vs {ko:e}"
-        );
-    }
-
-    /// IMPL-EX consistency: prescribing a return's own inelastic increment reproduces its traction at the
-    /// same jump (to round-off), with the elastic rule's tangent; a zero increment is the elastic rule.
-    #[test]
-    fn extrapolated_response_reproduces_the_implicit_one() {
-        let p = GbkParams::new(&CohesiveSpec::sr1(), 1e13, 4e12).unwrap();
-        let s0 = p.sigma_t0();
-        let mut checked = 0;
-        for committed in [
-            GbkState::default(),
-            gbk_update(&p, &GbkState::default(), Vector2::new(2.5 * s0 / p.kn, 0.0))
-                .unwrap()
-                .state,
-        ] {
-            for (un, us) in [(3.0, 0.0), (1.5, 2.0), (-0.5, 6.0), (8.0, -1.0), (0.5, 0.2)] {
-                let jump = Vector2::new(un * s0 / p.kn, us * s0 / p.ks);
-                let implicit = gbk_update(&p, &committed, jump).unwrap();
-                let du = gbk_inelastic_increment(&p, &committed, jump, implicit.traction);
-                let ex = gbk_extrapolated(&p, &committed, jump, du).unwrap();
-                let scale = implicit.traction.norm().max(s0);
-                assert!(
-                    (ex.traction - implicit.traction).norm() <= 1e-12 * scale,
-                    "{committed:?} {jump:?}: {:?} vs {:?}",
-                    ex.traction,
-                    implicit.traction
-                );
-                let (t_el, k_el) = gbk_elastic(&p, &committed, jump);
-                assert_eq!(ex.tangent, k_el);
-                let zero = gbk_extrapolated(&p, &committed, jump, Vector2::zeros()).unwrap();
-                assert_eq!(zero.traction, t_el);
-                if implicit.regime == Regime::Elastic {
-                    assert_eq!(du, Vector2::zeros());
-                } else {
-                    assert!(du.norm() > 0.0);
-                    checked += 1;
-                }
-            }
-        }
-        assert!(
-            checked >= 5,
-            "only {checked} inelastic returns were compared"
         );
     }
 }

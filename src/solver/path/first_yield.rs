@@ -1,6 +1,10 @@
 //! The load factor of the first yield along the elastic response.
 
-use super::*;
+use super::Model;
+use crate::law::gbk::{gbk_elastic, gbk_yield, GbkState};
+use crate::model::{DofSlot, InterfaceLaw};
+use nalgebra::Vector2;
+use rayon::prelude::*;
 
 /// The smallest load factor at which an interface point reaches its strength along the elastic response
 /// `u0 + λ u_f` (∞ without cohesive laws): bisection on the yield function of the elastic trial.

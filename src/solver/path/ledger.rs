@@ -1,8 +1,10 @@
 //! The energy ledger of the committed path.
 
-use super::*;
+use super::State;
 
-/// The energy ledger of the committed path.
+/// The energy ledger of the committed path, and the node-DOF displacements and internal forces of the
+/// committed state (m, N) that the next step's work starts from.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub(super) struct Ledger {
     pub(super) external_work: f64,
     pub(super) dissipated: f64,
@@ -16,14 +18,14 @@ pub(super) struct Ledger {
 }
 
 impl Ledger {
-    /// External work of the step from the committed state to the one in `system` (trapezoid rule).
-    /// Summed sequentially: a parallel float sum's order (and last digit) depends on thread scheduling, and
-    /// runs must be bit-reproducible.
-    pub(super) fn work_increment(&self, system: &System) -> f64 {
+    /// External work (J) of the step from the committed state to node-DOF displacements `u` and internal
+    /// forces `f` (trapezoid rule). Summed sequentially: a parallel float sum's order (and last digit)
+    /// depends on thread scheduling, and runs must be bit-reproducible.
+    pub(super) fn work_increment(&self, u: &[f64], f: &[f64]) -> f64 {
         self.f
             .iter()
-            .zip(&system.f_full)
-            .zip(self.u.iter().zip(&system.u_full))
+            .zip(f)
+            .zip(self.u.iter().zip(u))
             .map(|((f0, f1), (u0, u1))| 0.5 * (f0 + f1) * (u1 - u0))
             .sum()
     }
@@ -55,6 +57,18 @@ pub(super) fn stored(state: &State) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_work_of_a_step_is_the_trapezoid_rule_over_node_dofs() {
+        let ledger = Ledger {
+            u: vec![0.0, 1.0],
+            f: vec![2.0, 0.0],
+            ..Ledger::default()
+        };
+        // ½ (2 + 4)(0.5 − 0) + ½ (0 − 2)(3 − 1)
+        let w = ledger.work_increment(&[0.5, 3.0], &[4.0, -2.0]);
+        assert!((w - (1.5 - 2.0)).abs() < 1e-15, "{w}");
+    }
 
     #[test]
     fn the_relative_imbalance_of_a_path_back_at_zero_is_measured_against_its_largest_energy() {

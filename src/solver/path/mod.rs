@@ -14,41 +14,39 @@
 //! control when dissipation stalls or its constraint turns singular (everything softened).
 
 use super::control::{Constraint, Mode};
-use super::newton::{norm, Converged, NewtonFailure, NewtonSettings, Relaxation, State, System};
+use super::newton::{norm, Converged, NewtonFailure, NewtonSettings, State, StepKind, System};
 use super::singular::{diagnose, Diagnosis};
 use crate::case::{ControlMode, ControlSpec, StopSpec};
-use crate::cracks::{
-    centroid_of, crack_counts, interface_cracked, interface_midpoint, interface_mode, loading_axis,
-    main_crack,
-};
-use crate::law::gbk::{gbk_elastic, gbk_yield, GbkState, Regime};
-use crate::model::{DofSlot, InterfaceLaw, Model};
-use nalgebra::Vector2;
-use rayon::prelude::*;
+use crate::law::gbk::GbkState;
+use crate::model::Model;
 
 mod accuracy;
 mod first_yield;
 mod ledger;
+mod outcome;
 mod plan;
 mod predictor;
 mod record;
 mod relax;
-mod rescue;
 mod setup;
 mod sizes;
 mod step_loop;
 mod stop;
 mod switching;
 
-use first_yield::first_yield;
-use ledger::{relative_imbalance, stored, Ledger};
-use plan::{Plan, Schedule};
-use relax::Relaxing;
+use ledger::Ledger;
+use plan::{Controls, Schedule};
+use record::{Counters, Milestones};
+use relax::Relaxations;
 use sizes::Sizes;
+use switching::Switching;
 
 pub use accuracy::{JUMP_INCREMENT_RATIO, JUMP_UNRESOLVED_RATIO};
-pub use relax::*;
-pub use rescue::*;
+pub use outcome::{Outcome, StopReason, StopRule};
+pub use relax::{
+    RelaxProgress, RELAX_AFTER_ATTEMPTS, RELAX_GAMMA_EASE, RELAX_GAMMA_MAX, RELAX_GAMMA_START,
+    RELAX_GAMMA_STIFFEN, RELAX_MAX_IN_A_ROW, RELAX_MAX_STEPS, RELAX_STALL_STEPS,
+};
 pub use stop::STALL_STEPS;
 pub use switching::{default_dissipation_threshold, DISSIPATION_THRESHOLD_FRACTION};
 
@@ -59,7 +57,8 @@ pub struct StepRecord {
     pub lambda: f64,
     /// Force of the load platen along its reference force (N); λ·|f̂| when no platen is loaded.
     pub load_n: f64,
-    pub control_mode: &'static str,
+    /// The control of the step: a mode, or a relaxation step (`control_mode` in `path.csv`).
+    pub control_mode: StepControl,
     /// Load platen displacement along its reference force (m), positive when it moves the way it pushes.
     pub platen_disp_m: f64,
     /// Value of the control monitor (m), 0 without one.
@@ -87,7 +86,7 @@ impl StepRecord {
     /// Whether this step is a relaxation step (`control_mode = "relaxation"`: damped, not an equilibrium,
     /// except the last of a relaxation).
     pub fn is_relaxation(&self) -> bool {
-        self.control_mode == "relaxation"
+        self.control_mode == StepControl::Relaxation
     }
 }
 
@@ -136,9 +135,8 @@ pub struct FirstCrack {
 #[derive(Clone, Debug)]
 pub struct PathOutcome {
     pub records: Vec<StepRecord>,
-    /// `"completed"` or `"stopped: <reason>"`.
-    pub status: String,
-    pub completed: bool,
+    /// How the run ended; its text (`"completed"` or `"stopped: <reason>"`) is the status of summary.json.
+    pub end: Outcome,
     pub peak_step: usize,
     pub newton_iterations: usize,
     pub first_softening: Option<FirstCrack>,
@@ -157,8 +155,6 @@ pub struct PathOutcome {
     /// summed over the steps, and the number of steps with any.
     pub held_points: usize,
     pub held_steps: usize,
-    /// Steps taken as rescue steps ([`RESCUE_AFTER_ATTEMPTS`]).
-    pub rescue_steps: Vec<usize>,
     /// Relaxation steps ([`RELAX_AFTER_ATTEMPTS`]).
     pub relaxation_steps: Vec<usize>,
     /// Steps committed although the energy accuracy control rejected them: equilibrium jumps whose
@@ -169,6 +165,56 @@ pub struct PathOutcome {
     pub initial_platen_rate: Option<f64>,
     /// Control monitor per unit λ of the initial tangent (m).
     pub initial_monitor_rate: Option<f64>,
+}
+
+impl PathOutcome {
+    /// Whether the run completed (a stop rule or the last target), rather than stopped.
+    pub fn completed(&self) -> bool {
+        self.end.completed()
+    }
+
+    /// The status line of summary.json and the report: `"completed"` or `"stopped: <reason>"`.
+    pub fn status(&self) -> String {
+        self.end.to_string()
+    }
+}
+
+/// The control of a converged step, written as `control_mode` in `path.csv`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepControl {
+    /// An equilibrium step under the constraint of `Mode`.
+    Mode(Mode),
+    /// A relaxation step ([`RELAX_AFTER_ATTEMPTS`]) or a jump taken as one ([`JUMP_INCREMENT_RATIO`]).
+    Relaxation,
+}
+
+impl StepControl {
+    /// The text of `path.csv`: the mode's name, or `relaxation`.
+    pub fn name(self) -> &'static str {
+        match self {
+            StepControl::Mode(m) => m.name(),
+            StepControl::Relaxation => "relaxation",
+        }
+    }
+}
+
+impl std::fmt::Display for StepControl {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
+    }
+}
+
+/// Compares with the text of `path.csv` (`"load"`, …, `"relaxation"`).
+impl PartialEq<&str> for StepControl {
+    fn eq(&self, other: &&str) -> bool {
+        self.name() == *other
+    }
+}
+
+impl serde::Serialize for StepControl {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
 }
 
 /// Errors that end a run before it starts (setup); failures during the run end it cleanly instead.
@@ -182,7 +228,7 @@ pub enum PathError {
     Output(#[from] std::io::Error),
 }
 
-/// The path-following run: committed history, step sizes and the mode logic.
+/// The path-following run: the committed history and the policies that drive it.
 struct Runner<'m, 'o> {
     model: &'m Model,
     ctl: &'m ControlSpec,
@@ -192,74 +238,33 @@ struct Runner<'m, 'o> {
     committed: Vec<[GbkState; 2]>,
     state: State,
     ledger: Ledger,
+    /// Cumulative dissipation of every interface (J).
     interface_dissipation: Vec<f64>,
     records: Vec<StepRecord>,
-    mode: Mode,
-    auto: bool,
+    /// The control mode and `auto` switching ([`switching`]).
+    switching: Switching,
+    /// Step sizes per mode ([`sizes`]).
     sizes: Sizes,
     schedule: Schedule,
-    monitor: Option<usize>,
-    monitor_c: Option<Vec<f64>>,
-    master_c: Option<Vec<f64>>,
-    platen_master: Option<u32>,
-    load_platen: Option<usize>,
-    /// Signs of the monitor and platen increments under increasing load.
-    monitor_sign: f64,
-    master_sign: f64,
-    load_sign: f64,
-    f_ref_norm: f64,
+    /// What the constraints prescribe: platen, monitor, their vectors and signs ([`plan`]).
+    controls: Controls,
+    /// Load factor of the first yield along the elastic response ([`first_yield`]).
     lambda_yield: f64,
     target_lambda: Option<f64>,
     has_cohesive: bool,
-    /// Dissipation per step (J) of `auto` switching: `control.dissipation_threshold`, else
-    /// [`default_dissipation_threshold`]; infinite without cohesive interfaces (nothing dissipates).
-    dissipation_threshold: f64,
-    /// Steps before auto mode may enter dissipation control again after leaving it on a failure.
-    dissipation_holdoff: usize,
     /// Increment (Δa, Δλ, ΔD) of the last converged step: the secant predictor of dissipation control.
     last_increment: Option<(Vec<f64>, f64, f64)>,
-    peak_load: f64,
-    peak_step: usize,
-    peak_force_norm: f64,
-    newton_iterations: usize,
-    cutbacks: usize,
-    accuracy_rejections: usize,
-    loose_steps: usize,
-    held_points: usize,
-    held_steps: usize,
-    first_softening: Option<FirstCrack>,
-    first_full_crack: Option<FirstCrack>,
-    first_full_positions: Vec<[f64; 2]>,
-    counts_at_peak: (usize, usize, usize),
-    mode_switches: Vec<(usize, &'static str, &'static str)>,
-    platen_rate: Option<f64>,
-    monitor_rate: Option<f64>,
-    /// Inelastic increment (m) of every point in the last committed step.
-    last_inelastic: Vec<[Vector2<f64>; 2]>,
-    /// What a rescue step extrapolates: the point increments and the fallback-mode increment of the last
-    /// inelastic step that made progress (increment > 1e-9 of the controlled value), or of the last rescue.
-    rescue_basis: Option<(Vec<[Vector2<f64>; 2]>, f64)>,
-    /// Converged steps since the last one that made progress.
-    steps_without_progress: usize,
-    /// The next attempt is a rescue step ([`RESCUE_AFTER_ATTEMPTS`], [`RESCUE_AFTER_CREEP`]).
-    rescue_next: bool,
-    /// Steps still to be taken as rescue steps without an implicit attempt first ([`RESCUE_STREAK`]).
-    rescue_holdoff: usize,
-    /// Length of the next rescue streak ([`RESCUE_STREAK`]).
-    rescue_streak: usize,
-    /// Scale of the next rescue step relative to its basis (cut by the accuracy control).
-    rescue_scale: f64,
-    rescue_steps: Vec<usize>,
-    /// The relaxation in progress, if the structure is being relaxed.
-    relax: Option<Relaxing>,
-    /// Relaxations in a row that ended where they started ([`RELAX_MAX_IN_A_ROW`]).
-    relaxations_in_a_row: usize,
-    relaxation_steps: Vec<usize>,
+    /// Peak and first cracks ([`record`]).
+    milestones: Milestones,
+    counters: Counters,
+    /// Relaxation steps ([`relax`]).
+    relax: Relaxations,
     /// The conditioning of the initial tangent, kept when it is poor enough to explain a failure
     /// ([`crate::solver::singular::CONDITION_WARNED`]).
     diagnosis: Option<Diagnosis>,
-    /// [`PathOutcome::accuracy_unresolved_steps`].
-    accuracy_unresolved: Vec<usize>,
+    /// Initial tangent rates: platen displacement and monitor per unit λ (m).
+    platen_rate: Option<f64>,
+    monitor_rate: Option<f64>,
 }
 
 /// Runs the path-following analysis of `model`.
@@ -270,8 +275,8 @@ pub fn run_path(
 ) -> Result<PathOutcome, PathError> {
     let mut runner = Runner::new(model, settings, observer)?;
     runner.initial()?;
-    let (status, completed) = runner.run()?;
-    Ok(runner.outcome(status, completed))
+    let end = runner.run()?;
+    Ok(runner.outcome(end))
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {

@@ -1,33 +1,62 @@
-//! Committing a converged step: the committed history, its record, the observer, the outcome.
+//! Committing a converged step: the committed history, its record for `path.csv`, the running peak and
+//! first cracks, the observer, and the outcome of the run.
 
-use super::*;
+use super::ledger::{relative_imbalance, stored};
+use super::{
+    Converged, FirstCrack, Outcome, PathError, PathOutcome, Runner, State, StepControl, StepRecord,
+    StepView,
+};
+use crate::cracks::{centroid_of, crack_counts, interface_midpoint, interface_mode};
 
-impl<'m, 'o> Runner<'m, 'o> {
-    /// Makes `trial` the committed state.
-    /// `rescue_target`: the prescribed increment if `trial` is a rescue step.
-    pub(super) fn commit(
-        &mut self,
-        trial: State,
-        start: &State,
-        dw: f64,
-        rescue_target: Option<f64>,
-    ) {
-        let model = self.model;
-        if self.ctl.rescue {
-            // before the committed states change: they are the trial's reference
-            for (i, ((c, p), du)) in self
-                .committed
-                .iter()
-                .zip(&trial.points)
-                .zip(&mut self.last_inelastic)
-                .enumerate()
-            {
-                for k in 0..2 {
-                    du[k] =
-                        model.laws[i].inelastic_increment(&c[k], p[k].jump, p[k].response.traction);
-                }
-            }
+/// Counts of the run, reported in summary.json.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(super) struct Counters {
+    pub(super) newton_iterations: usize,
+    /// Failed step attempts that were cut back.
+    pub(super) cutbacks: usize,
+    /// Converged steps rejected by the energy-accuracy test and retried smaller.
+    pub(super) accuracy_rejections: usize,
+    /// Steps accepted on the loose tolerance.
+    pub(super) loose_steps: usize,
+    /// Point-steps held elastic, and steps with any.
+    pub(super) held_points: usize,
+    pub(super) held_steps: usize,
+    /// [`PathOutcome::accuracy_unresolved_steps`].
+    pub(super) accuracy_unresolved: Vec<usize>,
+}
+
+impl Counters {
+    /// Counts a committed step's iterations, loose acceptance and held points.
+    pub(super) fn count(&mut self, c: &Converged) {
+        self.newton_iterations += c.iterations;
+        if c.loose {
+            self.loose_steps += 1;
         }
+        if c.held > 0 {
+            self.held_points += c.held;
+            self.held_steps += 1;
+        }
+    }
+}
+
+/// The running peak and the first cracks.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(super) struct Milestones {
+    pub(super) peak_load: f64,
+    pub(super) peak_step: usize,
+    /// Largest `λ |f̂|` of the committed path (N): the scale of the force floor.
+    pub(super) peak_force_norm: f64,
+    /// (cracked tension, cracked shear, softening) at the peak.
+    pub(super) counts_at_peak: (usize, usize, usize),
+    pub(super) first_softening: Option<FirstCrack>,
+    pub(super) first_full_crack: Option<FirstCrack>,
+    pub(super) first_full_positions: Vec<[f64; 2]>,
+}
+
+impl Runner<'_, '_> {
+    /// Makes `trial` the committed state; `dw` is the external work of the step (J).
+    pub(super) fn commit(&mut self, trial: State, start: &State, dw: f64) {
+        let model = self.model;
         for (i, (c, p)) in self.committed.iter_mut().zip(&trial.points).enumerate() {
             *c = [p[0].response.state, p[1].response.state];
             self.interface_dissipation[i] += model.frames[i].weight(model.thickness)
@@ -40,11 +69,8 @@ impl<'m, 'o> Runner<'m, 'o> {
         let da: Vec<f64> = trial.a.iter().zip(&start.a).map(|(a, b)| a - b).collect();
         self.last_increment = Some((da, trial.lambda - start.lambda, trial.energies.dissipation));
         self.state = trial;
-        let force_norm = self.f_ref_norm * self.state.lambda.abs();
-        self.peak_force_norm = self.peak_force_norm.max(force_norm);
-        if self.ctl.rescue {
-            self.track_progress(rescue_target);
-        }
+        let force_norm = self.controls.f_ref_norm * self.state.lambda.abs();
+        self.milestones.peak_force_norm = self.milestones.peak_force_norm.max(force_norm);
     }
 
     /// The load of the last converged step (N), 0 before the first.
@@ -56,14 +82,12 @@ impl<'m, 'o> Runner<'m, 'o> {
     pub(super) fn record(&self, step: usize, iterations: usize, step_size: f64) -> StepRecord {
         let model = self.model;
         let state = &self.state;
-        let load_n = match self.load_platen {
-            Some(p) => state.lambda * model.platens[p].force.abs(),
-            None => state.lambda * self.f_ref_norm,
-        };
-        let platen_disp_m = self
+        let c = &self.controls;
+        let load_n = c.load(model, state.lambda);
+        let platen_disp_m = c
             .platen_master
-            .map_or(0.0, |m| self.load_sign * state.a[m as usize]);
-        let monitor_m = self
+            .map_or(0.0, |m| c.load_sign * state.a[m as usize]);
+        let monitor_m = c
             .monitor
             .map_or(0.0, |m| model.monitors[m].value(&self.system.u_full));
         let stored = stored(state);
@@ -74,7 +98,7 @@ impl<'m, 'o> Runner<'m, 'o> {
             step,
             lambda: state.lambda,
             load_n,
-            control_mode: self.mode.name(),
+            control_mode: StepControl::Mode(self.switching.mode),
             platen_disp_m,
             monitor_m,
             dissipated_j: d,
@@ -100,33 +124,34 @@ impl<'m, 'o> Runner<'m, 'o> {
     pub(super) fn emit(&mut self, rec: StepRecord, is_peak: bool) -> Result<(), PathError> {
         let model = self.model;
         let step = rec.step;
+        let m = &mut self.milestones;
         if is_peak {
-            self.peak_load = rec.load_n;
-            self.peak_step = step;
-            self.counts_at_peak = (
+            m.peak_load = rec.load_n;
+            m.peak_step = step;
+            m.counts_at_peak = (
                 rec.cracked_tension,
                 rec.cracked_shear,
                 rec.softening_interfaces,
             );
         }
         let n_if = self.committed.len();
-        if self.first_softening.is_none() && rec.softening_interfaces > 0 {
+        if m.first_softening.is_none() && rec.softening_interfaces > 0 {
             let ids: Vec<usize> = (0..n_if)
                 .filter(|&i| self.committed[i][0].kappa > 0.0 || self.committed[i][1].kappa > 0.0)
                 .collect();
-            self.first_softening = Some(FirstCrack {
+            m.first_softening = Some(FirstCrack {
                 step,
                 load_n: rec.load_n,
                 position_m: centroid_of(model, &ids),
                 interfaces: ids.len(),
             });
         }
-        if self.first_full_crack.is_none() && rec.cracked_interfaces > 0 {
+        if m.first_full_crack.is_none() && rec.cracked_interfaces > 0 {
             let ids: Vec<usize> = (0..n_if)
                 .filter(|&i| interface_mode(model, i, &self.committed[i]).abs() == 2.0)
                 .collect();
-            self.first_full_positions = ids.iter().map(|&i| interface_midpoint(model, i)).collect();
-            self.first_full_crack = Some(FirstCrack {
+            m.first_full_positions = ids.iter().map(|&i| interface_midpoint(model, i)).collect();
+            m.first_full_crack = Some(FirstCrack {
                 step,
                 load_n: rec.load_n,
                 position_m: centroid_of(model, &ids),
@@ -152,26 +177,25 @@ impl<'m, 'o> Runner<'m, 'o> {
         Ok(())
     }
 
-    pub(super) fn outcome(self, status: String, completed: bool) -> PathOutcome {
+    pub(super) fn outcome(self, end: Outcome) -> PathOutcome {
+        let (m, c) = (self.milestones, self.counters);
         PathOutcome {
             records: self.records,
-            status,
-            completed,
-            peak_step: self.peak_step,
-            newton_iterations: self.newton_iterations,
-            first_softening: self.first_softening,
-            first_full_crack: self.first_full_crack,
-            first_full_crack_positions: self.first_full_positions,
-            counts_at_peak: self.counts_at_peak,
-            cutbacks: self.cutbacks,
-            accuracy_rejections: self.accuracy_rejections,
-            loose_steps: self.loose_steps,
-            held_points: self.held_points,
-            held_steps: self.held_steps,
-            rescue_steps: self.rescue_steps,
-            relaxation_steps: self.relaxation_steps,
-            accuracy_unresolved_steps: self.accuracy_unresolved,
-            mode_switches: self.mode_switches,
+            end,
+            peak_step: m.peak_step,
+            newton_iterations: c.newton_iterations,
+            first_softening: m.first_softening,
+            first_full_crack: m.first_full_crack,
+            first_full_crack_positions: m.first_full_positions,
+            counts_at_peak: m.counts_at_peak,
+            cutbacks: c.cutbacks,
+            accuracy_rejections: c.accuracy_rejections,
+            loose_steps: c.loose_steps,
+            held_points: c.held_points,
+            held_steps: c.held_steps,
+            relaxation_steps: self.relax.steps,
+            accuracy_unresolved_steps: c.accuracy_unresolved,
+            mode_switches: self.switching.switches,
             initial_platen_rate: self.platen_rate,
             initial_monitor_rate: self.monitor_rate,
         }

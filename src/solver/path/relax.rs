@@ -1,6 +1,9 @@
-//! Relaxation steps (`control.relaxation`): damped steps to the next equilibrium where Newton fails.
+//! Relaxation steps (`control.relaxation`): where Newton's method fails at a step, damped steps that
+//! hold the control and move the structure to the next equilibrium (`solver::newton::StepKind::Relaxed`).
 
-use super::*;
+use super::outcome::StopReason;
+use super::plan::Plan;
+use super::{norm, Mode, NewtonFailure, Runner};
 
 /// With `control.relaxation`: failed attempts at one step after which the structure is relaxed instead.
 /// Where Newton's method cannot converge under any control mode however small the increment — a
@@ -73,6 +76,7 @@ impl RelaxProgress {
 }
 
 /// A relaxation in progress ([`RELAX_AFTER_ATTEMPTS`]).
+#[derive(Clone, Debug, PartialEq)]
 pub(super) struct Relaxing {
     /// The damping `γ` of the next relaxation step.
     pub(super) gamma: f64,
@@ -87,18 +91,79 @@ pub(super) struct Relaxing {
     pub(super) progress: RelaxProgress,
 }
 
-impl<'m, 'o> Runner<'m, 'o> {
-    /// Work (J) of the damping force over the relaxation step from unknowns `start` to `end`,
-    /// by the trapezoid rule between the damping force left by the previous relaxation step and
-    /// `force`, this step's.
+/// The relaxations of a run.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(super) struct Relaxations {
+    /// The relaxation in progress, if the structure is being relaxed.
+    pub(super) current: Option<Relaxing>,
+    /// Relaxations in a row that ended where they started ([`RELAX_MAX_IN_A_ROW`]).
+    pub(super) in_a_row: usize,
+    /// Every relaxation step (and jump taken as one), in order.
+    pub(super) steps: Vec<usize>,
+}
+
+/// The control a relaxation holds: the failing mode's quantity when it is a displacement (the platen or
+/// the monitor), else the fallback's (dissipation cannot be held, load control would let the structure
+/// fail completely).
+pub(super) fn relax_mode(mode: Mode, fallback: Mode) -> Mode {
+    match mode {
+        Mode::Displacement | Mode::Indirect => mode,
+        Mode::Load | Mode::Dissipation => fallback,
+    }
+}
+
+/// Work (J) of the damping force over a relaxation step from unknowns `start` to `end`, by the trapezoid
+/// rule between the damping force `previous` left by the previous relaxation step (empty before the
+/// first: zero) and `force`, this step's.
+pub(super) fn damping_work(previous: &[f64], force: &[f64], start: &[f64], end: &[f64]) -> f64 {
+    (0..start.len())
+        .map(|e| {
+            let before = previous.get(e).copied().unwrap_or(0.0);
+            0.5 * (before + force[e]) * (end[e] - start[e])
+        })
+        .sum()
+}
+
+impl Runner<'_, '_> {
+    fn relax_mode(&self) -> Mode {
+        relax_mode(self.switching.mode, self.controls.fallback())
+    }
+
+    /// The plan of the next relaxation step with damping `gamma`. The first step advances the control by
+    /// the mode's increment as cut back by the failures (a structure relaxed from an equilibrium stays
+    /// there, however unstable; a large advance would be absorbed by the damping); the next ones hold it.
+    /// The reported step size is the damping γ.
+    pub(super) fn relaxation_plan(&mut self, step: usize, gamma: f64) -> Plan {
+        let mode = self.relax_mode();
+        if mode != self.switching.mode {
+            self.switch_to(mode, step, "to relax the structure");
+        }
+        let plan = if self.relax.current.as_ref().is_some_and(|r| r.steps == 0) {
+            self.plan_for(mode, self.sizes.get(mode))
+        } else {
+            Plan {
+                mode,
+                target: 0.0,
+                size: 0.0,
+                schedule_next: self.schedule.next,
+                gamma: None,
+            }
+        };
+        Plan {
+            size: gamma,
+            gamma: Some(gamma),
+            ..plan
+        }
+    }
+
+    /// Work (J) of the damping force `force` over the relaxation step from `start` to `end`.
     pub(super) fn damping_work(&self, force: &[f64], start: &[f64], end: &[f64]) -> f64 {
-        let previous = self.relax.as_ref().map_or(&[][..], |r| &r.force[..]);
-        (0..start.len())
-            .map(|e| {
-                let before = previous.get(e).copied().unwrap_or(0.0);
-                0.5 * (before + force[e]) * (end[e] - start[e])
-            })
-            .sum()
+        let previous = self
+            .relax
+            .current
+            .as_ref()
+            .map_or(&[][..], |r| &r.force[..]);
+        damping_work(previous, force, start, end)
     }
 
     /// After a committed relaxation step with damping force `force`: whether the structure is in
@@ -106,34 +171,30 @@ impl<'m, 'o> Runner<'m, 'o> {
     /// else the damping is eased ([`RELAX_GAMMA_EASE`]) for the next step if this one took at most
     /// `optimal_iterations`.
     pub(super) fn relax_done(&mut self, force: Vec<f64>, step: usize, iterations: usize) -> bool {
-        self.relaxation_steps.push(step);
-        let Some(relax) = &mut self.relax else {
+        self.relax.steps.push(step);
+        let Some(relax) = &mut self.relax.current else {
             return false;
         };
         relax.steps += 1;
         let (steps, (lambda, dissipated)) = (relax.steps, relax.origin);
 
-        let settings = self.newton_settings(self.mode);
-        let scale = (self.state.lambda.abs() * self.f_ref_norm).max(settings.force_floor);
+        let settings = self.newton_settings(self.switching.mode);
+        let scale = (self.state.lambda.abs() * self.controls.f_ref_norm).max(settings.force_floor);
         let out = norm(&force) / scale.max(f64::MIN_POSITIVE);
         if out <= self.ctl.loose_tolerance {
             let moved = (self.state.lambda - lambda).abs() > 1e-9 * lambda.abs()
                 || self.ledger.dissipated - dissipated > 1e-9 * dissipated.abs();
-            self.relaxations_in_a_row = if moved {
-                0
-            } else {
-                self.relaxations_in_a_row + 1
-            };
+            self.relax.in_a_row = if moved { 0 } else { self.relax.in_a_row + 1 };
             self.observer.message(&format!(
                 "step {step}: relaxed to equilibrium after {steps} relaxation steps (out-of-balance {out:.2e})"
             ));
-            self.relax = None;
+            self.relax.current = None;
             // the relaxation's increment is no predictor for the next step
             self.last_increment = None;
             true
         } else {
             let eased = iterations <= self.ctl.optimal_iterations;
-            if let Some(relax) = &mut self.relax {
+            if let Some(relax) = &mut self.relax.current {
                 relax.progress.observe(out);
                 if eased {
                     relax.gamma *= RELAX_GAMMA_EASE;
@@ -144,20 +205,119 @@ impl<'m, 'o> Runner<'m, 'o> {
         }
     }
 
-    /// The control a relaxation holds: the failing mode's quantity when it is a displacement (the platen or
-    /// the monitor), else the fallback's (dissipation cannot be held, load control would let the structure
-    /// fail completely).
-    pub(super) fn relax_mode(&self) -> Mode {
-        match self.mode {
-            Mode::Displacement | Mode::Indirect => self.mode,
-            Mode::Load | Mode::Dissipation => self.fallback(),
+    /// After a committed relaxation step that did not end the relaxation at step `step`: why the run
+    /// stops, if the relaxation stalled ([`RELAX_STALL_STEPS`]) or ran too long ([`RELAX_MAX_STEPS`]).
+    pub(super) fn relaxation_stuck(&self, step: usize) -> Option<StopReason> {
+        let relax = self.relax.current.as_ref()?;
+        let p = relax.progress;
+        if p.steps - p.best_step >= RELAX_STALL_STEPS {
+            return Some(StopReason::RelaxationStalled {
+                from: step + 1 - p.steps,
+                best: p.best,
+                best_step: p.best_step,
+                load: self.last_load(),
+                loose_tolerance: self.ctl.loose_tolerance,
+            });
         }
+        (relax.steps >= RELAX_MAX_STEPS).then(|| StopReason::RelaxationTooLong {
+            from: step + 1 - RELAX_MAX_STEPS,
+            load: self.last_load(),
+        })
+    }
+
+    /// After a failed relaxation step: more damping ([`RELAX_GAMMA_STIFFEN`]), or the run stops beyond
+    /// [`RELAX_GAMMA_MAX`].
+    pub(super) fn relaxation_failed(
+        &mut self,
+        step: usize,
+        failure: &NewtonFailure,
+    ) -> Option<StopReason> {
+        let relax = self.relax.current.as_mut()?;
+        relax.gamma *= RELAX_GAMMA_STIFFEN;
+        let gamma = relax.gamma;
+        self.observer.message(&format!(
+            "step {step}: relaxation step failed ({failure}); damping raised to {gamma:.3e}"
+        ));
+        (gamma > RELAX_GAMMA_MAX).then(|| StopReason::RelaxationFailed {
+            step,
+            lambda: self.state.lambda,
+            load: self.last_load(),
+            failure: failure.to_string(),
+        })
+    }
+
+    /// After `attempts` failed attempts at step `step`: whether to relax the structure now
+    /// ([`RELAX_AFTER_ATTEMPTS`], once right after a relaxation), `Ok(true)` if a relaxation starts, or
+    /// why the run stops ([`RELAX_MAX_IN_A_ROW`]).
+    pub(super) fn start_relaxation(
+        &mut self,
+        step: usize,
+        attempts: usize,
+        failure: &NewtonFailure,
+    ) -> Result<bool, StopReason> {
+        let after_relaxation = self.relax.steps.last() == Some(&(step - 1));
+        let relax_after = if after_relaxation {
+            1
+        } else {
+            RELAX_AFTER_ATTEMPTS
+        };
+        if !self.ctl.relaxation || attempts < relax_after || self.relax_mode() == Mode::Load {
+            return Ok(false);
+        }
+        if self.relax.in_a_row >= RELAX_MAX_IN_A_ROW {
+            return Err(StopReason::RelaxationsInARow {
+                step,
+                lambda: self.state.lambda,
+                load: self.last_load(),
+                failure: failure.to_string(),
+            });
+        }
+        self.observer.message(&format!(
+            "step {step}: relaxing the structure at the held {} value",
+            self.relax_mode().name()
+        ));
+        self.relax.current = Some(Relaxing {
+            gamma: RELAX_GAMMA_START,
+            force: Vec::new(),
+            steps: 0,
+            origin: (self.state.lambda, self.ledger.dissipated),
+            progress: RelaxProgress::default(),
+        });
+        Ok(true)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_relaxation_holds_a_displacement_and_never_the_load_or_the_dissipation() {
+        assert_eq!(relax_mode(Mode::Indirect, Mode::Indirect), Mode::Indirect);
+        assert_eq!(
+            relax_mode(Mode::Displacement, Mode::Indirect),
+            Mode::Displacement
+        );
+        assert_eq!(
+            relax_mode(Mode::Dissipation, Mode::Indirect),
+            Mode::Indirect
+        );
+        assert_eq!(
+            relax_mode(Mode::Load, Mode::Displacement),
+            Mode::Displacement
+        );
+        assert_eq!(relax_mode(Mode::Load, Mode::Load), Mode::Load);
+    }
+
+    #[test]
+    fn the_damping_work_is_the_trapezoid_rule_between_the_two_forces() {
+        // first step: from zero force to 2 N over 0.5 m, and -1 N over -1 m
+        let w = damping_work(&[], &[2.0, -1.0], &[0.0, 1.0], &[0.5, 0.0]);
+        assert!((w - 1.0).abs() < 1e-15, "{w}");
+        // next step: the previous force enters
+        let w = damping_work(&[2.0], &[4.0], &[0.5], &[1.0]);
+        assert!((w - 1.5).abs() < 1e-15, "{w}");
+    }
 
     #[test]
     fn a_relaxation_that_keeps_lowering_its_out_of_balance_never_stalls() {

@@ -1,6 +1,79 @@
-//! Setting up a run: checks of the control, the initial equilibrium, the first step sizes.
+//! Setting up a run: checks of the control, the initial equilibrium, the tangent response to the
+//! reference load (first yield, rates, conditioning) and the first step sizes.
 
-use super::*;
+use super::first_yield::first_yield;
+use super::ledger::Ledger;
+use super::plan::{Controls, Schedule};
+use super::record::{Counters, Milestones};
+use super::relax::Relaxations;
+use super::sizes::Sizes;
+use super::switching::{default_dissipation_threshold, Switching};
+use super::{
+    diagnose, dot, norm, Constraint, ControlMode, ControlSpec, Mode, NewtonSettings, Observer,
+    PathError, PathSettings, Runner, State, StepKind, System,
+};
+use crate::law::gbk::GbkState;
+use crate::model::{DofSlot, InterfaceLaw, Model};
+
+/// The control quantities of `model` under `ctl` and the mode of the first step; errors for a control
+/// the model cannot carry.
+fn controls(
+    model: &Model,
+    ctl: &ControlSpec,
+    f_ref_norm: f64,
+) -> Result<(Controls, Mode), PathError> {
+    let load_platen = model.load_platen;
+    let platen_master = load_platen.and_then(|p| model.platens[p].master);
+    let monitor = match &ctl.monitor {
+        Some(name) => Some(
+            model
+                .monitor(name)
+                .ok_or_else(|| PathError::Config(format!("no monitor `{name}`")))?,
+        ),
+        None => None,
+    };
+    let monitor_c = monitor.map(|m| model.monitors[m].equation_vector(&model.dofs));
+    let master_c = platen_master.map(|m| {
+        let mut c = vec![0.0; model.dofs.n_eq];
+        c[m as usize] = 1.0;
+        c
+    });
+    let mode = match ctl.mode {
+            ControlMode::Auto | ControlMode::Load => Mode::Load,
+            ControlMode::Displacement => Mode::Displacement,
+            ControlMode::Indirect => Mode::Indirect,
+            ControlMode::Dissipation => {
+                return Err(PathError::Config(
+                    "dissipation control cannot start from an elastic state (its constraint is singular there); \
+                     use mode = \"auto\", which switches to it once the structure dissipates"
+                        .into(),
+                ))
+            }
+        };
+    if mode == Mode::Displacement && master_c.is_none() {
+        return Err(PathError::Config(
+            "displacement control needs a loaded, non-fixed platen (control.platen)".into(),
+        ));
+    }
+    if mode == Mode::Indirect && monitor_c.is_none() {
+        return Err(PathError::Config(
+            "indirect control needs control.monitor".into(),
+        ));
+    }
+    let load_sign = load_platen.map_or(1.0, |p| model.platens[p].force.signum());
+    let controls = Controls {
+        monitor,
+        monitor_c,
+        load_platen,
+        platen_master,
+        master_c,
+        monitor_sign: 1.0,
+        master_sign: 1.0,
+        load_sign,
+        f_ref_norm,
+    };
+    Ok((controls, mode))
+}
 
 impl<'m, 'o> Runner<'m, 'o> {
     pub(super) fn new(
@@ -22,45 +95,19 @@ impl<'m, 'o> Runner<'m, 'o> {
                 f64::MIN_POSITIVE
             )));
         }
-        let load_platen = model.load_platen;
-        let platen_master = load_platen.and_then(|p| model.platens[p].master);
-        let monitor = match &ctl.monitor {
-            Some(name) => Some(
-                model
-                    .monitor(name)
-                    .ok_or_else(|| PathError::Config(format!("no monitor `{name}`")))?,
-            ),
-            None => None,
-        };
-        let monitor_c = monitor.map(|m| model.monitors[m].equation_vector(&model.dofs));
-        let master_c = platen_master.map(|m| {
-            let mut c = vec![0.0; model.dofs.n_eq];
-            c[m as usize] = 1.0;
-            c
-        });
-        let mode = match ctl.mode {
-            ControlMode::Auto | ControlMode::Load => Mode::Load,
-            ControlMode::Displacement => Mode::Displacement,
-            ControlMode::Indirect => Mode::Indirect,
-            ControlMode::Dissipation => {
-                return Err(PathError::Config(
-                    "dissipation control cannot start from an elastic state (its constraint is singular there); \
-                     use mode = \"auto\", which switches to it once the structure dissipates"
-                        .into(),
-                ))
-            }
-        };
-        if mode == Mode::Displacement && master_c.is_none() {
-            return Err(PathError::Config(
-                "displacement control needs a loaded, non-fixed platen (control.platen)".into(),
-            ));
-        }
-        if mode == Mode::Indirect && monitor_c.is_none() {
-            return Err(PathError::Config(
-                "indirect control needs control.monitor".into(),
-            ));
-        }
+        let (controls, mode) = controls(model, ctl, f_ref_norm)?;
         let system = System::new(model)?;
+        let switching = Switching {
+            mode,
+            auto: ctl.mode == ControlMode::Auto,
+            fallback: controls.fallback(),
+            threshold: ctl
+                .dissipation_threshold
+                .or_else(|| default_dissipation_threshold(model))
+                .unwrap_or(f64::INFINITY),
+            holdoff: 0,
+            switches: Vec::new(),
+        };
         Ok(Runner {
             model,
             ctl,
@@ -69,82 +116,35 @@ impl<'m, 'o> Runner<'m, 'o> {
             observer,
             committed: vec![[GbkState::default(); 2]; model.mesh.interfaces.len()],
             state: State::zero(model),
-            ledger: Ledger {
-                external_work: 0.0,
-                dissipated: 0.0,
-                relaxation: 0.0,
-                largest_energy: 0.0,
-                u: Vec::new(),
-                f: Vec::new(),
-            },
+            ledger: Ledger::default(),
             interface_dissipation: vec![0.0; model.mesh.interfaces.len()],
             records: Vec::new(),
-            mode,
-            auto: ctl.mode == ControlMode::Auto,
-            sizes: Sizes {
-                load: 0.0,
-                monitor: 0.0,
-                platen: 0.0,
-                dissipation: 0.0,
-            },
+            switching,
+            sizes: Sizes::default(),
             schedule: Schedule {
                 targets: ctl.targets.clone().unwrap_or_default(),
                 next: 0,
             },
-            monitor,
-            monitor_c,
-            master_c,
-            platen_master,
-            load_platen,
-            monitor_sign: 1.0,
-            master_sign: 1.0,
-            load_sign: load_platen.map_or(1.0, |p| model.platens[p].force.signum()),
-            f_ref_norm,
+            controls,
             lambda_yield: f64::INFINITY,
             target_lambda: ctl.target_load_factor,
             has_cohesive: model.laws.iter().any(|l| matches!(l, InterfaceLaw::Gbk(_))),
-            dissipation_threshold: ctl
-                .dissipation_threshold
-                .or_else(|| default_dissipation_threshold(model))
-                .unwrap_or(f64::INFINITY),
-            dissipation_holdoff: 0,
             last_increment: None,
-            peak_load: 0.0,
-            peak_step: 0,
-            peak_force_norm: 0.0,
-            newton_iterations: 0,
-            cutbacks: 0,
-            accuracy_rejections: 0,
-            loose_steps: 0,
-            held_points: 0,
-            held_steps: 0,
-            first_softening: None,
-            first_full_crack: None,
-            first_full_positions: Vec::new(),
-            counts_at_peak: (0, 0, 0),
-            mode_switches: Vec::new(),
+            milestones: Milestones::default(),
+            counters: Counters::default(),
+            relax: Relaxations::default(),
+            diagnosis: None,
             platen_rate: None,
             monitor_rate: None,
-            rescue_next: false,
-            rescue_scale: 1.0,
-            rescue_holdoff: 0,
-            rescue_streak: RESCUE_STREAK,
-            rescue_steps: Vec::new(),
-            relax: None,
-            relaxations_in_a_row: 0,
-            relaxation_steps: Vec::new(),
-            diagnosis: None,
-            accuracy_unresolved: Vec::new(),
-            rescue_basis: None,
-            steps_without_progress: 0,
-            last_inelastic: vec![[Vector2::zeros(); 2]; model.mesh.interfaces.len()],
         })
     }
 
+    /// Newton's tolerances for a step under `mode`.
     pub(super) fn newton_settings(&self, mode: Mode) -> NewtonSettings {
         let force = self
+            .milestones
             .peak_force_norm
-            .max(self.f_ref_norm * self.state.lambda.abs());
+            .max(self.controls.f_ref_norm * self.state.lambda.abs());
         NewtonSettings {
             tolerance: self.ctl.tolerance,
             force_floor: self.ctl.force_floor * force,
@@ -168,7 +168,7 @@ impl<'m, 'o> Runner<'m, 'o> {
         if nonzero_fixed || constant {
             let start = self.state.clone();
             let settings = NewtonSettings {
-                force_floor: 1e-9 * self.f_ref_norm,
+                force_floor: 1e-9 * self.controls.f_ref_norm,
                 ..self.newton_settings(Mode::Load)
             };
             let mut trial = self.state.clone();
@@ -178,6 +178,7 @@ impl<'m, 'o> Runner<'m, 'o> {
                 &mut trial,
                 &Constraint::Load { target: 0.0 },
                 &settings,
+                StepKind::Implicit,
             )?;
             self.state = trial;
             for (c, p) in self.committed.iter_mut().zip(&self.state.points) {
@@ -196,9 +197,9 @@ impl<'m, 'o> Runner<'m, 'o> {
         }
         // Tangent response to the reference load (an extra factorisation, once).
         let mut probe = self.state.clone();
-        let d_f = self
-            .system
-            .reference_response(&self.committed, &mut probe)?;
+        let d_f =
+            self.system
+                .reference_response(&self.committed, &mut probe, StepKind::Implicit)?;
         self.system.capture_damping();
         let diagnosis = diagnose(&mut self.system)?;
         if std::env::var_os("CZFEM_DEBUG_CONDITION").is_some() {
@@ -219,15 +220,23 @@ impl<'m, 'o> Runner<'m, 'o> {
         self.ledger.u = self.system.u_full.clone();
         self.ledger.f = self.system.f_full.clone();
         self.lambda_yield = first_yield(model, &self.committed, &self.system.u_full, &d_f);
-        self.monitor_rate = self.monitor_c.as_ref().map(|c| dot(c, &d_f));
-        self.platen_rate = self.platen_master.map(|m| d_f[m as usize]);
-        self.monitor_sign = self
-            .monitor_rate
-            .map_or(1.0, |r| if r < 0.0 { -1.0 } else { 1.0 });
-        self.master_sign = self
+        self.monitor_rate = self.controls.monitor_c.as_ref().map(|c| dot(c, &d_f));
+        self.platen_rate = self.controls.platen_master.map(|m| d_f[m as usize]);
+        self.controls.monitor_sign =
+            self.monitor_rate
+                .map_or(1.0, |r| if r < 0.0 { -1.0 } else { 1.0 });
+        self.controls.master_sign = self
             .platen_rate
             .map_or(1.0, |r| if r < 0.0 { -1.0 } else { 1.0 });
+        self.first_sizes()?;
+        let rec = self.record(0, 0, 0.0);
+        self.emit(rec, false)?;
+        Ok(())
+    }
 
+    /// The first step sizes: `control.initial_increment` or `load_steps`, else 0.9 of the first yield in
+    /// load control, and 2 % of the platen or monitor displacement at it for the displacement-type modes.
+    fn first_sizes(&mut self) -> Result<(), PathError> {
         let ctl = self.ctl;
         let elastic_target = self.target_lambda.unwrap_or(1.0);
         let lambda_scale = if self.lambda_yield.is_finite() {
@@ -250,15 +259,14 @@ impl<'m, 'o> Runner<'m, 'o> {
                 _ => {}
             }
         }
-        if self.sizes.get(self.mode) == 0.0 || !self.sizes.get(self.mode).is_finite() {
+        let mode = self.switching.mode;
+        if self.sizes.get(mode) == 0.0 || !self.sizes.get(mode).is_finite() {
             return Err(PathError::Config(format!(
                 "cannot choose a first {} increment (the controlled quantity does not respond to the load); \
                  set control.initial_increment",
-                self.mode.name()
+                mode.name()
             )));
         }
-        let rec = self.record(0, 0, 0.0);
-        self.emit(rec, false)?;
         Ok(())
     }
 }
