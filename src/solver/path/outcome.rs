@@ -1,8 +1,6 @@
 //! How a run ends: completed by a stop rule, or stopped for a reason. The text of an [`Outcome`] is the
 //! `status` of summary.json and the report (`"completed"` or `"stopped: <reason>"`).
 
-use super::relax::{RELAX_GAMMA_MAX, RELAX_MAX_IN_A_ROW, RELAX_MAX_STEPS, RELAX_STALL_STEPS};
-use super::stop::STALL_STEPS;
 use super::Mode;
 use std::fmt;
 
@@ -106,37 +104,46 @@ pub enum StopReason {
         lambda: f64,
         load: f64,
     },
-    /// The last [`STALL_STEPS`] steps changed nothing ([`super::stop`]).
+    /// The last `window` steps changed nothing ([`super::stop::STALL_STEPS`]).
     Stalled {
+        window: usize,
         step: usize,
         load: f64,
         increment: f64,
     },
-    /// A relaxation step failed at the largest damping.
+    /// A relaxation step failed at the largest damping `max_gamma` ([`super::RELAX_GAMMA_MAX`]).
     RelaxationFailed {
+        max_gamma: f64,
         step: usize,
         lambda: f64,
         load: f64,
         failure: String,
     },
-    /// [`RELAX_MAX_IN_A_ROW`] relaxations in a row ended where they started.
+    /// `count` relaxations in a row ended where they started ([`super::RELAX_MAX_IN_A_ROW`]).
     RelaxationsInARow {
+        count: usize,
         step: usize,
         lambda: f64,
         load: f64,
         failure: String,
     },
-    /// A relaxation's out-of-balance force stopped falling ([`RELAX_STALL_STEPS`]): its first step, its
-    /// smallest relative out-of-balance and the relaxation step of it, and the loose tolerance.
+    /// A relaxation's out-of-balance force stopped falling for `window` relaxation steps
+    /// ([`super::RELAX_STALL_STEPS`]): its first step, its smallest relative out-of-balance and the
+    /// relaxation step of it, and the loose tolerance.
     RelaxationStalled {
+        window: usize,
         from: usize,
         best: f64,
         best_step: usize,
         load: f64,
         loose_tolerance: f64,
     },
-    /// [`RELAX_MAX_STEPS`] relaxation steps from step `from` found no equilibrium.
-    RelaxationTooLong { from: usize, load: f64 },
+    /// `steps` relaxation steps from step `from` found no equilibrium ([`super::RELAX_MAX_STEPS`]).
+    RelaxationTooLong {
+        steps: usize,
+        from: usize,
+        load: f64,
+    },
 }
 
 impl fmt::Display for StopReason {
@@ -189,15 +196,17 @@ impl fmt::Display for StopReason {
                 mode.name()
             ),
             StopReason::Stalled {
+                window,
                 step,
                 load,
                 increment,
             } => write!(
                 f,
-                "stalled: the last {STALL_STEPS} steps changed neither load, displacement, monitor nor \
+                "stalled: the last {window} steps changed neither load, displacement, monitor nor \
                  dissipation by 1e-9 (step {step}, load {load:.6e} N, last increment {increment:.3e})"
             ),
             StopReason::RelaxationFailed {
+                max_gamma,
                 step,
                 lambda,
                 load,
@@ -205,20 +214,22 @@ impl fmt::Display for StopReason {
             } => write!(
                 f,
                 "step {step}: a relaxation step failed with the largest damping \
-                 ({RELAX_GAMMA_MAX:.0e}) at λ = {lambda:.6e} (load {load:.6e} N): {failure}"
+                 ({max_gamma:.0e}) at λ = {lambda:.6e} (load {load:.6e} N): {failure}"
             ),
             StopReason::RelaxationsInARow {
+                count,
                 step,
                 lambda,
                 load,
                 failure,
             } => write!(
                 f,
-                "step {step}: {RELAX_MAX_IN_A_ROW} relaxations in a row ended where they \
+                "step {step}: {count} relaxations in a row ended where they \
                  started (an equilibrium no step beyond converges from) at λ = {lambda:.6e} \
                  (load {load:.6e} N); last failure: {failure}"
             ),
             StopReason::RelaxationStalled {
+                window,
                 from,
                 best,
                 best_step,
@@ -229,12 +240,12 @@ impl fmt::Display for StopReason {
                 "the relaxation from step {from} found no equilibrium: its \
                  out-of-balance force has not fallen below its smallest value \
                  ({best:.3e} of the load, relaxation step {best_step}) in the last \
-                 {RELAX_STALL_STEPS} relaxation steps (load {load:.6e} N; an \
+                 {window} relaxation steps (load {load:.6e} N; an \
                  equilibrium ends a relaxation at {loose_tolerance:.0e})"
             ),
-            StopReason::RelaxationTooLong { from, load } => write!(
+            StopReason::RelaxationTooLong { steps, from, load } => write!(
                 f,
-                "{RELAX_MAX_STEPS} relaxation steps from step {from} found no \
+                "{steps} relaxation steps from step {from} found no \
                  equilibrium at the held control value (load {load:.6e} N)"
             ),
         }
@@ -299,6 +310,7 @@ mod tests {
             ),
             (
                 Outcome::Stopped(StopReason::Stalled {
+                    window: 50,
                     step: 99,
                     load: 3.0,
                     increment: 1e-40,
@@ -308,6 +320,7 @@ mod tests {
             ),
             (
                 Outcome::Stopped(StopReason::RelaxationFailed {
+                    max_gamma: 1e6,
                     step: 5,
                     lambda: 1.0,
                     load: 1.0,
@@ -318,6 +331,7 @@ mod tests {
             ),
             (
                 Outcome::Stopped(StopReason::RelaxationsInARow {
+                    count: 3,
                     step: 5,
                     lambda: 1.0,
                     load: 1.0,
@@ -328,6 +342,7 @@ mod tests {
             ),
             (
                 Outcome::Stopped(StopReason::RelaxationStalled {
+                    window: 200,
                     from: 40,
                     best: 2e-3,
                     best_step: 17,
@@ -340,7 +355,11 @@ mod tests {
                  1e-4)",
             ),
             (
-                Outcome::Stopped(StopReason::RelaxationTooLong { from: 8, load: 1.0 }),
+                Outcome::Stopped(StopReason::RelaxationTooLong {
+                    steps: 2000,
+                    from: 8,
+                    load: 1.0,
+                }),
                 "stopped: 2000 relaxation steps from step 8 found no equilibrium at the held control \
                  value (load 1.000000e0 N)",
             ),

@@ -212,6 +212,7 @@ impl Runner<'_, '_> {
         let p = relax.progress;
         if p.steps - p.best_step >= RELAX_STALL_STEPS {
             return Some(StopReason::RelaxationStalled {
+                window: RELAX_STALL_STEPS,
                 from: step + 1 - p.steps,
                 best: p.best,
                 best_step: p.best_step,
@@ -220,6 +221,7 @@ impl Runner<'_, '_> {
             });
         }
         (relax.steps >= RELAX_MAX_STEPS).then(|| StopReason::RelaxationTooLong {
+            steps: RELAX_MAX_STEPS,
             from: step + 1 - RELAX_MAX_STEPS,
             load: self.last_load(),
         })
@@ -239,6 +241,7 @@ impl Runner<'_, '_> {
             "step {step}: relaxation step failed ({failure}); damping raised to {gamma:.3e}"
         ));
         (gamma > RELAX_GAMMA_MAX).then(|| StopReason::RelaxationFailed {
+            max_gamma: RELAX_GAMMA_MAX,
             step,
             lambda: self.state.lambda,
             load: self.last_load(),
@@ -266,6 +269,7 @@ impl Runner<'_, '_> {
         }
         if self.relax.in_a_row >= RELAX_MAX_IN_A_ROW {
             return Err(StopReason::RelaxationsInARow {
+                count: RELAX_MAX_IN_A_ROW,
                 step,
                 lambda: self.state.lambda,
                 load: self.last_load(),

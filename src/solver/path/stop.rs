@@ -92,6 +92,7 @@ pub(super) fn stalled(records: &[StepRecord]) -> Option<StopReason> {
     {
         let last = &records[n - 1];
         Some(StopReason::Stalled {
+            window: STALL_STEPS,
             step: last.step,
             load: last.load_n,
             increment: last.step_size,
@@ -143,6 +144,7 @@ mod tests {
         assert_eq!(
             stalled(&frozen),
             Some(StopReason::Stalled {
+                window: STALL_STEPS,
                 step: 249,
                 load: 199.0 + 1e-10 * 49.0,
                 increment: 1e-6
