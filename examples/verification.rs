@@ -23,6 +23,7 @@ fn run_case(root: &Path, stem: &str, tmp: &Path) -> Result<(Case, RunResult, Gbk
     let options = RunOptions {
         out_dir: Some(tmp.join(stem)),
         quiet: true,
+        dump_tangent: None,
         ..RunOptions::default()
     };
     let r = run(&case, &options).with_context(|| stem.to_string())?;

@@ -49,6 +49,10 @@ enum Command {
         /// Largest estimated triangle count gmsh may be asked for (overrides `[mesh] max_triangles`).
         #[arg(long)]
         max_triangles: Option<u64>,
+        /// Write the linear system of the first Newton iteration of step STEP (K, [f̂ | r] and the run's
+        /// solution) as Matrix Market files into the output folder (docs/outputs.md).
+        #[arg(long, value_name = "STEP")]
+        dump_tangent: Option<usize>,
     },
     /// Validate a case without running it (reads the mesh and builds the model).
     Check {
@@ -174,6 +178,7 @@ fn dispatch(command: Command) -> Result<()> {
             seed,
             quiet,
             max_triangles,
+            dump_tangent,
         } => {
             let c = load_case(&case, max_triangles)?;
             let result = run::run(
@@ -183,6 +188,7 @@ fn dispatch(command: Command) -> Result<()> {
                     size,
                     seed,
                     quiet,
+                    dump_tangent,
                 },
             )?;
             if !quiet {

@@ -30,6 +30,9 @@ pub enum Error {
         context: String,
         source: std::io::Error,
     },
+    /// `--dump-tangent STEP` asked for a step that has no linear system: 0, or one the run never reached.
+    #[error("--dump-tangent {step}: {why}")]
+    DumpTangent { step: usize, why: String },
 }
 
 fn io_context(context: impl Into<String>) -> impl FnOnce(std::io::Error) -> Error {
@@ -48,6 +51,9 @@ pub struct RunOptions {
     pub seed: Option<u64>,
     /// No progress bar and no report on stdout.
     pub quiet: bool,
+    /// `--dump-tangent STEP`: write the linear system of the first Newton iteration of step STEP (≥ 1)
+    /// as Matrix Market files ([`crate::output::tangent`]).
+    pub dump_tangent: Option<usize>,
 }
 
 /// `key`'s file must be a regular file (a symlink is followed): the error says what it is instead.
@@ -176,6 +182,13 @@ pub fn output_dir(case: &Case, options: &RunOptions) -> PathBuf {
 /// results computed up to there.
 pub fn run(case: &Case, options: &RunOptions) -> Result<RunResult, Error> {
     let started = Instant::now();
+    if options.dump_tangent == Some(0) {
+        return Err(Error::DumpTangent {
+            step: 0,
+            why: "step 0 is the initial state, solved before the path starts; give a step of 1 or more"
+                .into(),
+        });
+    }
     let out_dir = output_dir(case, options);
     std::fs::create_dir_all(out_dir.join("steps"))
         .map_err(io_context(format!("creating {}", out_dir.display())))?;
@@ -217,6 +230,11 @@ pub fn run(case: &Case, options: &RunOptions) -> Result<RunResult, Error> {
         .write(&summary_path)
         .map_err(io_context("writing summary.json"))?;
 
+    if let Some(step) = options.dump_tangent {
+        manifest
+            .claim(output::tangent::tangent_file_names(step))
+            .map_err(file_err("writing the manifest"))?;
+    }
     let mut writer =
         output::run_writer::RunWriter::new(&model, case, &out_dir, options.quiet, manifest)
             .map_err(io_context("preparing outputs"))?;
@@ -224,7 +242,20 @@ pub fn run(case: &Case, options: &RunOptions) -> Result<RunResult, Error> {
         control: case.control.clone(),
         stop: case.stop.clone(),
     };
-    let outcome = match run_path(&model, &settings, &mut writer) {
+    let (result, dumped) = match options.dump_tangent {
+        Some(step) => {
+            let mut dump = output::tangent::TangentDump {
+                inner: &mut writer,
+                dir: out_dir.clone(),
+                step,
+                written: None,
+            };
+            let result = run_path(&model, &settings, &mut dump);
+            (result, dump.written.is_some())
+        }
+        None => (run_path(&model, &settings, &mut writer), false),
+    };
+    let outcome = match result {
         Ok(o) => o,
         Err(e) => {
             writer.finish_progress();
@@ -255,6 +286,17 @@ pub fn run(case: &Case, options: &RunOptions) -> Result<RunResult, Error> {
         .write(&summary_path)
         .map_err(io_context("writing summary.json"))?;
     written.map_err(io_context("writing results"))?;
+    if let (Some(step), false) = (options.dump_tangent, dumped) {
+        return Err(Error::DumpTangent {
+            step,
+            why: format!(
+                "the run ended at step {} ({}) without reaching step {step}: no linear system written \
+                 (the run's other results are)",
+                outcome.records.len().saturating_sub(1),
+                outcome.status()
+            ),
+        });
+    }
     Ok(RunResult {
         summary,
         outcome,

@@ -117,6 +117,7 @@ fn check(path: &Path, leaf_path: &[String], new: &toml::Value) -> Result<(), Str
     let options = RunOptions {
         out_dir: Some(dir.path().to_path_buf()),
         quiet: true,
+        dump_tangent: None,
         ..RunOptions::default()
     };
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run(&case, &options)))

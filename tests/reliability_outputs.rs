@@ -26,6 +26,7 @@ fn options(dir: &Path) -> RunOptions {
     RunOptions {
         out_dir: Some(dir.to_path_buf()),
         quiet: true,
+        dump_tangent: None,
         ..RunOptions::default()
     }
 }

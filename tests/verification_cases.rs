@@ -59,6 +59,7 @@ fn every_taught_case_runs_and_hits_its_closed_form() {
         let options = RunOptions {
             out_dir: Some(out.path().join(&stem)),
             quiet: true,
+            dump_tangent: None,
             ..RunOptions::default()
         };
         let r = run(&case, &options).unwrap_or_else(|e| panic!("{stem}: {e}"));

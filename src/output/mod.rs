@@ -8,4 +8,5 @@ pub mod pvd;
 pub mod report;
 pub mod run_writer;
 pub mod summary;
+pub mod tangent;
 pub mod vtu;

@@ -70,6 +70,24 @@ pub struct NewtonSettings {
     pub loose_tolerance: f64,
     /// Hold elastic the points that keep switching between loading and unloading ([`HOLD_AFTER_FLIPS`]).
     pub hold_flipping_points: bool,
+    /// Keep a copy of the first linear system solved (iteration 0) in [`System::captured`].
+    pub capture: bool,
+}
+
+/// One bordered solve `K [d_f | d_r] = [f̂ | r]` of Newton's method, as the solver saw it: `K` in compressed
+/// columns on the equations (the pattern of the assembler), the two right-hand sides and the two solutions
+/// column after column (`n` entries each).
+#[derive(Clone, Debug, PartialEq)]
+pub struct LinearSystem {
+    pub n: usize,
+    pub col_ptr: Vec<u32>,
+    pub row_idx: Vec<u32>,
+    /// `K`: the tangent `K_T`, plus `γ C` in a relaxation step (N/m).
+    pub values: Vec<f64>,
+    /// `[f̂ | r]` (N).
+    pub rhs: Vec<f64>,
+    /// `[d_f | d_r]` (m per unit λ, m).
+    pub solution: Vec<f64>,
 }
 
 /// How a step converged.
@@ -114,6 +132,8 @@ pub struct System<'m> {
     damping: Vec<f64>,
     /// `γ (a − a₀)` and the damping force (N per equation) of the current evaluation, reused.
     damping_scratch: (Vec<f64>, Vec<f64>),
+    /// The linear system of the last iteration asked for by [`NewtonSettings::capture`].
+    pub captured: Option<LinearSystem>,
 }
 
 /// The kind of step [`System::iterate`] solves, passed with every call (the system keeps no step mode).
@@ -183,6 +203,7 @@ impl<'m> System<'m> {
             frozen_secants: 0,
             damping: Vec::new(),
             damping_scratch: (Vec::new(), Vec::new()),
+            captured: None,
         })
     }
 
@@ -299,15 +320,28 @@ impl<'m> System<'m> {
     }
 
     /// Factorises the last assembled tangent and solves `K [d_f | d_r] = [f̂ | r]`; returns `(d_f, d_r)`.
-    fn solve_bordered(&mut self) -> Result<(&[f64], &[f64]), NewtonFailure> {
+    /// With `capture`, the system and its solution are kept in [`Self::captured`].
+    fn solve_bordered(&mut self, capture: bool) -> Result<(&[f64], &[f64]), NewtonFailure> {
         let t0 = std::time::Instant::now();
         let n = self.model.dofs.n_eq;
         self.lu.factorize(&self.values)?;
         self.factorisations += 1;
         self.rhs[..n].copy_from_slice(&self.model.reference_load);
         self.rhs[n..].copy_from_slice(&self.residual);
+        let rhs = capture.then(|| self.rhs.clone());
         self.lu.solve_in_place(&mut self.rhs, 2)?;
         self.time_factor += t0.elapsed().as_secs_f64();
+        if let Some(rhs) = rhs {
+            let pattern = &self.assembler.pattern;
+            self.captured = Some(LinearSystem {
+                n,
+                col_ptr: pattern.col_ptr.clone(),
+                row_idx: pattern.row_idx.clone(),
+                values: self.values.clone(),
+                rhs,
+                solution: self.rhs.clone(),
+            });
+        }
         let (df, dr) = self.rhs.split_at(n);
         Ok((df, dr))
     }
@@ -413,7 +447,7 @@ impl<'m> System<'m> {
         kind: StepKind<'_>,
     ) -> Result<Vec<f64>, NewtonFailure> {
         self.evaluate_against(committed, state, true, None, kind)?;
-        let (df, _) = self.solve_bordered()?;
+        let (df, _) = self.solve_bordered(false)?;
         Ok(df.to_vec())
     }
 
@@ -530,7 +564,7 @@ impl<'m> System<'m> {
                     return self.converged(state, it, true);
                 }
             }
-            let (df, dr) = self.solve_bordered()?;
+            let (df, dr) = self.solve_bordered(settings.capture && it == 0)?;
             let (hdr, hdf) = match &lin.h {
                 Some(h) => (dot(h, dr), dot(h, df)),
                 None => (0.0, 0.0),

@@ -254,6 +254,7 @@ fn execute(case: &Case, dir: &Path) -> StudyRow {
         size: None,
         seed: None,
         quiet: true,
+        dump_tangent: None,
     };
     let result = catch_unwind(AssertUnwindSafe(|| run(case, &options)));
     let mut row = StudyRow::empty(

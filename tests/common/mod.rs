@@ -359,6 +359,7 @@ pub fn run_quiet(case: &Case, size: Option<f64>, group: &str, tag: &str) -> czfe
         size,
         seed: None,
         quiet: true,
+        dump_tangent: None,
     };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)

@@ -392,6 +392,7 @@ pub fn run_stepped(text: &str, mesh: &Mesh, loading: &Loading) -> FeRun {
         // the verification driver accepts only fully converged steps
         loose_tolerance: ctl.tolerance,
         hold_flipping_points: false,
+        capture: false,
     };
     if model.constant_load.iter().any(|v| *v != 0.0) {
         let start = state.clone();

@@ -14,7 +14,9 @@
 //! control when dissipation stalls or its constraint turns singular (everything softened).
 
 use super::control::{Constraint, Mode};
-use super::newton::{norm, Converged, NewtonFailure, NewtonSettings, State, StepKind, System};
+use super::newton::{
+    norm, Converged, LinearSystem, NewtonFailure, NewtonSettings, State, StepKind, System,
+};
 use super::singular::{diagnose, Diagnosis};
 use crate::case::{ControlMode, ControlSpec, StopSpec};
 use crate::law::gbk::GbkState;
@@ -112,6 +114,15 @@ pub trait Observer {
     fn step(&mut self, view: &StepView<'_>) -> std::io::Result<()>;
     /// A short progress message (mode switches, cut-backs).
     fn message(&mut self, _text: &str) {}
+    /// The step whose first linear system this observer wants ([`Observer::linear_system`]), if any.
+    fn linear_system_step(&self) -> Option<usize> {
+        None
+    }
+    /// Receives the linear system of the first Newton iteration of the first attempt at the step
+    /// [`Observer::linear_system_step`] named (`K_T` at the predictor, `[f̂ | r]`, `[d_f | d_r]`).
+    fn linear_system(&mut self, _step: usize, _system: &LinearSystem) -> std::io::Result<()> {
+        Ok(())
+    }
 }
 
 /// Settings of a run, from `[control]` and `[stop]`.

@@ -153,6 +153,7 @@ impl<'m, 'o> Runner<'m, 'o> {
             // Only under the path-following constraints: under load or displacement control a held point
             // could carry the structure past its limit point (tests/path_following.rs shows it on the bar).
             hold_flipping_points: matches!(mode, Mode::Indirect | Mode::Dissipation),
+            capture: false,
         }
     }
 

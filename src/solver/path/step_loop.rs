@@ -68,6 +68,7 @@ impl Runner<'_, '_> {
                 // out-of-balance that ends the relaxation
                 settings.tolerance = (self.ctl.tolerance * settings.loose_tolerance).sqrt();
             }
+            settings.capture = self.observer.linear_system_step() == Some(step);
             let kind = plan.kind(&start.a);
             let constraint = self.controls.constraint(&plan);
             let result = self.system.iterate(
@@ -79,6 +80,9 @@ impl Runner<'_, '_> {
                 kind,
             );
             let damping_force = self.system.damping_force(kind, &trial.a);
+            if let Some(system) = self.system.captured.take() {
+                self.observer.linear_system(step, &system)?;
+            }
             let flow = match result {
                 Ok(converged) => {
                     let attempt = self.balance(plan, start, trial, converged, damping_force);
