@@ -23,6 +23,8 @@ use crate::law::gbk::GbkState;
 use crate::model::Model;
 
 mod accuracy;
+mod converged;
+mod failed;
 mod first_yield;
 mod ledger;
 mod outcome;
