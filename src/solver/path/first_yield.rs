@@ -69,3 +69,38 @@ pub(super) fn first_yield(
         })
         .reduce(|| f64::INFINITY, f64::min)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::case::Case;
+    use crate::solver::newton::{State, StepKind, System};
+
+    /// The cohesive bar (`cases/bar_snapback.toml`: H = 0.02 m, t = 1 m, ν = 0, one interface across it,
+    /// σt0 = 2 MPa) pulled by its platen's 1 N reference force: the stress is uniform, `λ / (H t)`, so the
+    /// interface first yields at `λ = σt0 H t = 4e4`.
+    #[test]
+    fn the_bar_first_yields_where_its_uniform_stress_reaches_the_tensile_strength() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let case = Case::load(&root.join("cases/bar_snapback.toml")).expect("bar case");
+        let model = crate::run::prepare(&case, None, None).expect("bar model");
+        let committed = vec![[GbkState::default(); 2]; model.mesh.interfaces.len()];
+        let mut system = System::new(&model).expect("system");
+        let mut state = State::zero(&model);
+        let d_f = system
+            .reference_response(&committed, &mut state, StepKind::Implicit)
+            .expect("elastic response");
+        let u0 = vec![0.0; 2 * model.nodes()];
+        let lambda = first_yield(&model, &committed, &u0, &d_f);
+        assert!(
+            (lambda - 4e4).abs() <= 1e-9 * 4e4,
+            "first yield at λ = {lambda}"
+        );
+        // with elastic interfaces only, nothing ever yields
+        let elastic = Model {
+            laws: vec![InterfaceLaw::Elastic { kn: 1e14, ks: 1e14 }; model.laws.len()],
+            ..model.clone()
+        };
+        assert_eq!(first_yield(&elastic, &committed, &u0, &d_f), f64::INFINITY);
+    }
+}
