@@ -83,7 +83,13 @@ mod tests {
     fn the_bar_first_yields_where_its_uniform_stress_reaches_the_tensile_strength() {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
         let case = Case::load(&root.join("cases/bar_snapback.toml")).expect("bar case");
-        let model = crate::run::prepare(&case, None, None).expect("bar model");
+        let mesh = crate::mesh::msh::read_msh(&case.mesh_path()).expect("bar mesh");
+        let laced = crate::mesh::insert_interfaces(
+            &mesh,
+            &crate::model::insert_rule(&case.interfaces.insert),
+        )
+        .expect("laced bar");
+        let model = crate::model::build_model(&case, laced).expect("bar model");
         let committed = vec![[GbkState::default(); 2]; model.mesh.interfaces.len()];
         let mut system = System::new(&model).expect("system");
         let mut state = State::zero(&model);
