@@ -2,9 +2,11 @@
 //!
 //! The sparsity pattern and the value position of every element entry are computed once. The bulk is linear
 //! elastic, so its stiffness values are assembled once and copied; per iteration only the interfaces change.
-//! The interface law updates (the costly part) and the bulk internal forces run in parallel (rayon); the
-//! scatter into the value array is a short serial pass over precomputed positions. Nothing is allocated per
-//! element or per iteration.
+//! Everything runs in parallel (rayon) and gives the same bits for any number of threads: the law updates
+//! and each interface point's force and tangent block are computed point by point into a buffer, then every
+//! matrix value and every force entry gathers its terms from that buffer in the fixed order a serial pass
+//! over the points would add them (a gather map built once); only the energy sums are serial. Nothing is
+//! allocated per element or per iteration.
 
 use crate::element::triangle;
 use crate::law::gbk::{GbkResponse, GbkState, Regime, TrialBranch};
@@ -91,14 +93,78 @@ pub struct Energies {
 /// Pattern, positions and the constant bulk part, built once per model.
 pub struct Assembler {
     pub pattern: Pattern,
-    /// Per interface point: the 4×4 block over `[a_x, a_y, b_x, b_y]`, row-major.
-    iface_pos: Vec<[[u32; 16]; 2]>,
     /// Bulk stiffness values in pattern order.
     bulk_values: Vec<f64>,
     /// Bulk material matrix of every triangle.
     d_matrices: Vec<nalgebra::Matrix3<f64>>,
     /// Bulk stiffness over all node DOFs (fixed ones included), for internal forces and reactions.
     bulk_full: NodeCsr,
+    /// Per matrix value: the terms of the interface points' tangent blocks, in point order.
+    value_terms: Gather,
+    /// Per node DOF: the terms of the interface points' forces, in point order.
+    force_terms: Gather,
+    /// Per interface point (`2 i + k`): its force, tangent block and energies of the last assembly.
+    point_terms: Vec<PointTerms>,
+}
+
+/// The contribution of one interface point, computed in parallel before the gathers.
+#[derive(Clone, Copy, Debug, Default)]
+struct PointTerms {
+    /// Global tangent block `Rᵀ D R w`, row-major 2×2.
+    kg: [f64; 4],
+    /// Global force `Rᵀ t w`.
+    g: [f64; 2],
+    /// `w ψ` and `w ΔD`.
+    stored: f64,
+    dissipated: f64,
+}
+
+/// For every target entry, the list of `(slot, coefficient)` terms it adds, in the order of the serial
+/// point loop: `target += coefficient · buffer[slot]`.
+struct Gather {
+    ptr: Vec<u32>,
+    slots: Vec<u32>,
+    coefs: Vec<f64>,
+}
+
+impl Gather {
+    /// From `(target, slot, coefficient)` in the serial order; the order is kept within every target.
+    fn new(targets: usize, terms: &[(u32, u32, f64)]) -> Self {
+        let mut ptr = vec![0u32; targets + 1];
+        for &(t, _, _) in terms {
+            ptr[t as usize + 1] += 1;
+        }
+        for t in 0..targets {
+            ptr[t + 1] += ptr[t];
+        }
+        let mut next: Vec<u32> = ptr[..targets].to_vec();
+        let mut slots = vec![0u32; terms.len()];
+        let mut coefs = vec![0.0; terms.len()];
+        for &(t, slot, coef) in terms {
+            let at = next[t as usize] as usize;
+            slots[at] = slot;
+            coefs[at] = coef;
+            next[t as usize] += 1;
+        }
+        Gather { ptr, slots, coefs }
+    }
+
+    /// `out[t] += Σ coefficient · source(slot)` over the terms of every `t`, in their order; parallel over
+    /// the targets (each sum stays serial, so the bits do not depend on the thread count).
+    fn add_into(&self, out: &mut [f64], source: impl Fn(u32) -> f64 + Sync) {
+        const CHUNK: usize = 4096;
+        out.par_chunks_mut(CHUNK)
+            .enumerate()
+            .for_each(|(c, chunk)| {
+                for (j, o) in chunk.iter_mut().enumerate() {
+                    let t = c * CHUNK + j;
+                    let (lo, hi) = (self.ptr[t] as usize, self.ptr[t + 1] as usize);
+                    for p in lo..hi {
+                        *o += self.coefs[p] * source(self.slots[p]);
+                    }
+                }
+            });
+    }
 }
 
 /// A square compressed-sparse-row matrix over node DOFs.
@@ -265,12 +331,15 @@ impl Assembler {
             }
         }
         let bulk_full = NodeCsr::from_triplets(2 * mesh.coords.len(), triplets);
+        let (value_terms, force_terms) = gathers(model, &pattern, &iface_pos);
         Ok(Assembler {
             pattern,
-            iface_pos,
             bulk_values,
             d_matrices,
             bulk_full,
+            value_terms,
+            force_terms,
+            point_terms: vec![PointTerms::default(); 2 * mesh.interfaces.len()],
         })
     }
 
@@ -342,8 +411,10 @@ impl Assembler {
 
     /// Assembles the internal force on node DOFs (`f_full`, length 2 × nodes) and, if `values` is given,
     /// the tangent matrix values from the point results of [`Self::update_points`]; returns the energies.
+    /// The result is the same to the bit as a serial pass adding the points in order, for any number of
+    /// threads (module documentation).
     pub fn assemble(
-        &self,
+        &mut self,
         model: &Model,
         u: &[f64],
         points: &[[PointResult; 2]],
@@ -354,56 +425,26 @@ impl Assembler {
         self.bulk_full.mul_vec(u, f_full);
         // sequential: a parallel float sum is not bit-reproducible
         let bulk_energy = 0.5 * u.iter().zip(f_full.iter()).map(|(a, b)| a * b).sum::<f64>();
+        let matrix = values.is_some();
+        self.point_terms
+            .par_chunks_mut(2)
+            .enumerate()
+            .for_each(|(i, terms)| point_terms(model, i, &points[i], matrix, terms));
         let mut energies = Energies {
             bulk: bulk_energy,
             ..Energies::default()
         };
-        // Interfaces.
-        let mut values = values;
-        if let Some(v) = values.as_deref_mut() {
-            v.copy_from_slice(&self.bulk_values);
+        for t in &self.point_terms {
+            energies.interfaces += t.stored;
+            energies.dissipation += t.dissipated;
         }
-        for (i, f) in model.mesh.interfaces.iter().enumerate() {
-            let frame = &model.frames[i];
-            let w = frame.weight(model.thickness);
-            let r = frame.rotation();
-            let (kn, ks) = model.laws[i].stiffness();
-            let floor = Matrix2::new(TANGENT_FLOOR * kn, 0.0, 0.0, TANGENT_FLOOR * ks);
-            for k in 0..2 {
-                let p = &points[i][k];
-                energies.interfaces += w * model.laws[i].stored_energy(&p.response.state, p.jump);
-                energies.dissipation += w * p.response.dissipation;
-                let g = r.transpose() * p.response.traction * w;
-                let (a, b) = (f.nodes[k], f.nodes[2 + k]);
-                f_full[2 * a] -= g[0];
-                f_full[2 * a + 1] -= g[1];
-                f_full[2 * b] += g[0];
-                f_full[2 * b + 1] += g[1];
-                if let Some(v) = values.as_deref_mut() {
-                    // the floor only where the tangent is not the intact elastic one (an elastic run and the
-                    // intact points of any run keep their exact stiffness)
-                    let d = &p.response.tangent;
-                    let intact =
-                        p.response.regime == Regime::Elastic && d[(0, 0)] == kn && d[(1, 1)] == ks;
-                    let kg = if intact {
-                        r.transpose() * d * r * w
-                    } else {
-                        r.transpose() * (d + floor) * r * w
-                    };
-                    let pos = &self.iface_pos[i][k];
-                    // block signs [[+, −], [−, +]] over (a, b), times the direction cosines of the DOFs
-                    let sc = scales(model, point_dofs(a, b));
-                    let sg = [-sc[0], -sc[1], sc[2], sc[3]];
-                    for row in 0..4 {
-                        for col in 0..4 {
-                            let q = pos[row * 4 + col];
-                            if q != NONE {
-                                v[q as usize] += sg[row] * sg[col] * kg[(row % 2, col % 2)];
-                            }
-                        }
-                    }
-                }
-            }
+        let terms = &self.point_terms;
+        self.force_terms
+            .add_into(f_full, |slot| terms[slot as usize / 2].g[slot as usize % 2]);
+        if let Some(v) = values {
+            v.copy_from_slice(&self.bulk_values);
+            self.value_terms
+                .add_into(v, |slot| terms[slot as usize / 4].kg[slot as usize % 4]);
         }
         energies
     }
@@ -422,5 +463,203 @@ impl Assembler {
                 [s[0], s[1], s[2]]
             })
             .collect()
+    }
+}
+
+/// The force, tangent block (if `matrix`) and energies of the two points of interface `i`.
+fn point_terms(
+    model: &Model,
+    i: usize,
+    points: &[PointResult; 2],
+    matrix: bool,
+    out: &mut [PointTerms],
+) {
+    let frame = &model.frames[i];
+    let w = frame.weight(model.thickness);
+    let r = frame.rotation();
+    let (kn, ks) = model.laws[i].stiffness();
+    let floor = Matrix2::new(TANGENT_FLOOR * kn, 0.0, 0.0, TANGENT_FLOOR * ks);
+    for (p, t) in points.iter().zip(out.iter_mut()) {
+        t.stored = w * model.laws[i].stored_energy(&p.response.state, p.jump);
+        t.dissipated = w * p.response.dissipation;
+        let g = r.transpose() * p.response.traction * w;
+        t.g = [g[0], g[1]];
+        if matrix {
+            // the floor only where the tangent is not the intact elastic one (an elastic run and the intact
+            // points of any run keep their exact stiffness)
+            let d = &p.response.tangent;
+            let intact = p.response.regime == Regime::Elastic && d[(0, 0)] == kn && d[(1, 1)] == ks;
+            let kg = if intact {
+                r.transpose() * d * r * w
+            } else {
+                r.transpose() * (d + floor) * r * w
+            };
+            t.kg = [kg[(0, 0)], kg[(0, 1)], kg[(1, 0)], kg[(1, 1)]];
+        }
+    }
+}
+
+/// The gather maps of the interface terms into the matrix values and the node-DOF forces, in the order of a
+/// serial loop over interfaces, points, block rows and columns.
+fn gathers(model: &Model, pattern: &Pattern, iface_pos: &[[[u32; 16]; 2]]) -> (Gather, Gather) {
+    let mesh = &model.mesh;
+    let mut value_terms = Vec::with_capacity(32 * mesh.interfaces.len());
+    let mut force_terms = Vec::with_capacity(16 * mesh.interfaces.len());
+    for (i, f) in mesh.interfaces.iter().enumerate() {
+        for k in 0..2 {
+            let point = (2 * i + k) as u32;
+            let (a, b) = (f.nodes[k], f.nodes[2 + k]);
+            for (dof, sign, c) in [
+                (2 * a, -1.0, 0),
+                (2 * a + 1, -1.0, 1),
+                (2 * b, 1.0, 0),
+                (2 * b + 1, 1.0, 1),
+            ] {
+                force_terms.push((dof as u32, 2 * point + c, sign));
+            }
+            // block signs [[+, −], [−, +]] over (a, b), times the direction cosines of the DOFs
+            let sc = scales(model, point_dofs(a, b));
+            let sg = [-sc[0], -sc[1], sc[2], sc[3]];
+            let pos = &iface_pos[i][k];
+            for row in 0..4 {
+                for col in 0..4 {
+                    let q = pos[row * 4 + col];
+                    if q != NONE {
+                        let slot = 4 * point + (2 * (row % 2) + col % 2) as u32;
+                        value_terms.push((q, slot, sg[row] * sg[col]));
+                    }
+                }
+            }
+        }
+    }
+    (
+        Gather::new(pattern.nnz(), &value_terms),
+        Gather::new(2 * model.nodes(), &force_terms),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::law::gbk::GbkState;
+
+    /// The default disc (committed mesh, 29 260 equations) and a displacement that opens, closes and
+    /// shears its interfaces far enough that points are elastic, softening, cracked and in contact.
+    fn disc_and_points() -> (Model, Vec<f64>, Vec<[PointResult; 2]>) {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/brazilian.toml");
+        let case = crate::run::load_case(&path).unwrap();
+        let model = crate::run::prepare(&case, None, None).unwrap();
+        let u: Vec<f64> = (0..2 * model.nodes())
+            .map(|d| 4e-5 * ((d as f64 * 0.618_033_988_75).fract() - 0.5))
+            .collect();
+        let committed = vec![[GbkState::default(); 2]; model.mesh.interfaces.len()];
+        let mut points = vec![[PointResult::default(); 2]; model.mesh.interfaces.len()];
+        let assembler = Assembler::new(&model).unwrap();
+        assembler
+            .update_points(&model, &committed, &u, &mut points, PointRule::Implicit)
+            .unwrap();
+        (model, u, points)
+    }
+
+    /// The serial pass over the points that the gathers replace, term by term in the same order.
+    fn serial_assembly(
+        asm: &Assembler,
+        model: &Model,
+        u: &[f64],
+        points: &[[PointResult; 2]],
+    ) -> (Vec<f64>, Vec<f64>, Energies) {
+        let mut f = vec![0.0; 2 * model.nodes()];
+        asm.bulk_full.mul_vec(u, &mut f);
+        let bulk = 0.5 * u.iter().zip(&f).map(|(a, b)| a * b).sum::<f64>();
+        let mut e = Energies {
+            bulk,
+            ..Energies::default()
+        };
+        let mut v = asm.bulk_values.clone();
+        for (i, fc) in model.mesh.interfaces.iter().enumerate() {
+            let mut t = [PointTerms::default(); 2];
+            point_terms(model, i, &points[i], true, &mut t);
+            for k in 0..2 {
+                e.interfaces += t[k].stored;
+                e.dissipation += t[k].dissipated;
+                let (a, b) = (fc.nodes[k], fc.nodes[2 + k]);
+                f[2 * a] -= t[k].g[0];
+                f[2 * a + 1] -= t[k].g[1];
+                f[2 * b] += t[k].g[0];
+                f[2 * b + 1] += t[k].g[1];
+                let eqs: Vec<u32> = equations(model, point_dofs(a, b)).to_vec();
+                let sc = scales(model, point_dofs(a, b));
+                let sg = [-sc[0], -sc[1], sc[2], sc[3]];
+                for row in 0..4 {
+                    for col in 0..4 {
+                        if eqs[row] == NONE || eqs[col] == NONE {
+                            continue;
+                        }
+                        let q = asm.pattern.position(eqs[row], eqs[col]).unwrap();
+                        v[q as usize] += sg[row] * sg[col] * t[k].kg[2 * (row % 2) + col % 2];
+                    }
+                }
+            }
+        }
+        (f, v, e)
+    }
+
+    fn assemble_in_pool(
+        threads: usize,
+        model: &Model,
+        u: &[f64],
+        points: &[[PointResult; 2]],
+    ) -> (Vec<f64>, Vec<f64>, Energies) {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut asm = Assembler::new(model).unwrap();
+            let mut f = vec![0.0; 2 * model.nodes()];
+            let mut v = vec![f64::NAN; asm.nnz()];
+            let e = asm.assemble(model, u, points, &mut f, Some(&mut v));
+            (f, v, e)
+        })
+    }
+
+    fn bits(v: &[f64]) -> Vec<u64> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    #[test]
+    fn the_parallel_assembly_is_the_serial_one_to_the_bit_for_any_thread_count() {
+        let (model, u, points) = disc_and_points();
+        // the state exercises the law: not every point is intact-elastic, and the tangent is unsymmetric
+        let regimes: std::collections::BTreeSet<_> = points
+            .iter()
+            .flatten()
+            .map(|p| p.response.regime.name())
+            .collect();
+        assert!(regimes.len() >= 3, "regimes {regimes:?}");
+        let one = assemble_in_pool(1, &model, &u, &points);
+        let two = assemble_in_pool(2, &model, &u, &points);
+        let three = assemble_in_pool(3, &model, &u, &points);
+        let serial = serial_assembly(&Assembler::new(&model).unwrap(), &model, &u, &points);
+        for other in [&two, &three, &serial] {
+            assert_eq!(bits(&one.0), bits(&other.0), "internal force");
+            assert_eq!(bits(&one.1), bits(&other.1), "tangent values");
+            assert_eq!(one.2.bulk.to_bits(), other.2.bulk.to_bits());
+            assert_eq!(one.2.interfaces.to_bits(), other.2.interfaces.to_bits());
+            assert_eq!(one.2.dissipation.to_bits(), other.2.dissipation.to_bits());
+        }
+        assert!(one.2.dissipation > 0.0 && one.1.iter().all(|v| v.is_finite()));
+    }
+
+    #[test]
+    fn without_a_matrix_the_force_and_energies_are_those_with_one() {
+        let (model, u, points) = disc_and_points();
+        let mut asm = Assembler::new(&model).unwrap();
+        let (mut f1, mut f2) = (vec![0.0; 2 * model.nodes()], vec![0.0; 2 * model.nodes()]);
+        let mut v = vec![0.0; asm.nnz()];
+        let e1 = asm.assemble(&model, &u, &points, &mut f1, Some(&mut v));
+        let e2 = asm.assemble(&model, &u, &points, &mut f2, None);
+        assert_eq!(bits(&f1), bits(&f2));
+        assert_eq!(e1, e2);
     }
 }

@@ -251,7 +251,7 @@ pub fn measure(h: f64, repeats: usize, method: Method) -> Result<BenchRow, Bench
         pattern_t.push(t.elapsed().as_secs_f64());
         assembler = Some(a);
     }
-    let Some(assembler) = assembler else {
+    let Some(mut assembler) = assembler else {
         return Err(BenchError::Invalid {
             parameter: "repeats",
             reason: "must be at least 1".into(),

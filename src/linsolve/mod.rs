@@ -35,6 +35,7 @@ use faer::sparse::linalg::lu::{factorize_symbolic_lu, NumericLu, SymbolicLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{MatMut, Par, Side};
 use frontal::FrontalLu;
+use rayon::prelude::*;
 
 /// Errors of the linear solver.
 #[derive(Debug, thiserror::Error)]
@@ -551,33 +552,46 @@ impl LuSolver {
     }
 
     /// Iterative refinement of the multifrontal solutions `x` of `A x = b` (column-major, `ncols`
-    /// columns); returns the largest backward error left.
+    /// columns); returns the largest backward error left. The columns are independent and run side by side.
     fn refine(&mut self, b: &[f64], x: &mut [f64], ncols: usize) -> Result<f64, SolveError> {
         let n = self.pattern.n;
-        let mut r = vec![0.0; n];
+        if n == 0 {
+            return Ok(0.0);
+        }
+        let this = &*self;
+        let columns: Vec<Result<(f64, usize), SolveError>> = x[..n * ncols]
+            .par_chunks_mut(n)
+            .zip(b[..n * ncols].par_chunks(n))
+            .map(|(xc, bc)| this.refine_column(bc, xc))
+            .collect();
         let mut worst = 0.0f64;
-        for col in 0..ncols {
-            let (bc, xc) = (&b[col * n..(col + 1) * n], &mut x[col * n..(col + 1) * n]);
-            let mut refinements = 0;
-            loop {
-                self.pattern.mul_vec(&self.last_values, xc, &mut r);
-                r.iter_mut().zip(bc).for_each(|(r, b)| *r = b - *r);
-                let norm = |v: &[f64]| v.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-                let eta = norm(&r) / (self.norm_inf * norm(xc) + norm(bc)).max(f64::MIN_POSITIVE);
-                if !eta.is_finite() {
-                    return Err(SolveError::NotFinite);
-                }
-                if eta <= REFINE_ABOVE || refinements == MAX_REFINEMENTS {
-                    worst = worst.max(eta);
-                    break;
-                }
-                self.solve_with(Factorisation::FrontalLu, &mut r, 1)?;
-                xc.iter_mut().zip(&r).for_each(|(x, d)| *x += d);
-                refinements += 1;
-                self.refinements += 1;
-            }
+        for column in columns {
+            let (eta, refinements) = column?;
+            worst = worst.max(eta);
+            self.refinements += refinements;
         }
         Ok(worst)
+    }
+
+    /// [`Self::refine`] of one column: its backward error left and the refinement steps taken.
+    fn refine_column(&self, bc: &[f64], xc: &mut [f64]) -> Result<(f64, usize), SolveError> {
+        let mut r = vec![0.0; self.pattern.n];
+        let mut refinements = 0;
+        loop {
+            self.pattern.mul_vec(&self.last_values, xc, &mut r);
+            r.iter_mut().zip(bc).for_each(|(r, b)| *r = b - *r);
+            let norm = |v: &[f64]| v.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let eta = norm(&r) / (self.norm_inf * norm(xc) + norm(bc)).max(f64::MIN_POSITIVE);
+            if !eta.is_finite() {
+                return Err(SolveError::NotFinite);
+            }
+            if eta <= REFINE_ABOVE || refinements == MAX_REFINEMENTS {
+                return Ok((eta, refinements));
+            }
+            self.solve_with(Factorisation::FrontalLu, &mut r, 1)?;
+            xc.iter_mut().zip(&r).for_each(|(x, d)| *x += d);
+            refinements += 1;
+        }
     }
 
     fn solve_with(

@@ -50,7 +50,7 @@ pub enum Constraint<'a> {
 /// Value and linearisation of a constraint at a trial state.
 pub struct Linearised {
     pub g: f64,
-    /// `∂g/∂a`, absent when zero.
+    /// `∂g/∂a`, absent when zero or not yet computed ([`Constraint::gradient`]).
     pub h: Option<Vec<f64>>,
     pub w: f64,
     /// Scale of `g` for the convergence test (the prescribed increment, or its unit).
@@ -59,11 +59,10 @@ pub struct Linearised {
 
 impl Constraint<'_> {
     /// Evaluates the constraint at the trial unknowns `a` (increment `da`, `dlambda` from the committed state)
-    /// and trial point results.
+    /// and trial point results; the dissipation's gradient is left to [`Self::gradient`].
     pub fn linearise(
         &self,
         model: &Model,
-        committed: &[[GbkState; 2]],
         points: &[[PointResult; 2]],
         a: &[f64],
         da: &[f64],
@@ -87,16 +86,27 @@ impl Constraint<'_> {
                     scale: target.abs().max(1e-9 * total),
                 }
             }
-            Constraint::Dissipation { target } => {
-                let d = dissipation(model, points);
-                let h = dissipation_gradient(model, committed, points);
-                Linearised {
-                    g: d - target,
-                    h: Some(h),
-                    w: 0.0,
-                    scale: target.abs(),
-                }
-            }
+            Constraint::Dissipation { target } => Linearised {
+                g: dissipation(model, points) - target,
+                // costly (central differences of the law at every dissipating point) and needed only for
+                // the iterate that is solved from: `gradient`
+                h: None,
+                w: 0.0,
+                scale: target.abs(),
+            },
+        }
+    }
+
+    /// `∂g/∂a` where [`Self::linearise`] leaves it out (the dissipation's); `None` for the others.
+    pub fn gradient(
+        &self,
+        model: &Model,
+        committed: &[[GbkState; 2]],
+        points: &[[PointResult; 2]],
+    ) -> Option<Vec<f64>> {
+        match self {
+            Constraint::Dissipation { .. } => Some(dissipation_gradient(model, committed, points)),
+            Constraint::Load { .. } | Constraint::Linear { .. } => None,
         }
     }
 }

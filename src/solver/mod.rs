@@ -5,4 +5,5 @@
 pub mod control;
 pub mod newton;
 pub mod path;
+pub mod secant;
 pub mod singular;

@@ -234,27 +234,7 @@ impl<'m> System<'m> {
         };
         self.assembler
             .update_points(model, committed, &self.u_full, &mut state.points, rule)?;
-        for (i, now) in state.points.iter_mut().enumerate() {
-            for (k, p) in now.iter_mut().enumerate() {
-                let before = previous.map(|prev| &prev[i][k]);
-                match before {
-                    Some(q) if !p.response.same_piece(&q.response) => {
-                        let du = p.jump - q.jump;
-                        let n2 = du.norm_squared();
-                        if n2 > 0.0 {
-                            let dt = p.response.traction - q.response.traction;
-                            let d = p.response.tangent;
-                            p.response.tangent = d + (dt - d * du) * du.transpose() / n2;
-                        }
-                    }
-                    _ => {
-                        if let Some(d) = self.frozen[i][k] {
-                            p.response.tangent = d;
-                        }
-                    }
-                }
-            }
-        }
+        super::secant::apply(&mut state.points, previous, &self.frozen);
         let values = if matrix {
             Some(self.values.as_mut_slice())
         } else {
@@ -470,7 +450,6 @@ impl<'m> System<'m> {
         let da: Vec<f64> = state.a.iter().zip(&start.a).map(|(a, b)| a - b).collect();
         let lin = constraint.linearise(
             self.model,
-            committed,
             &state.points,
             &state.a,
             &da,
@@ -558,6 +537,9 @@ impl<'m> System<'m> {
                 if rel > 0.9 * old && loose_ok(rel, &lin) {
                     return self.converged(state, it, true);
                 }
+            }
+            if lin.h.is_none() {
+                lin.h = constraint.gradient(self.model, committed, &state.points);
             }
             let (df, dr) = self.solve_bordered()?;
             let (hdr, hdf) = match &lin.h {
