@@ -363,6 +363,20 @@ impl Assembler {
         points: &mut [[PointResult; 2]],
         rule: PointRule<'_>,
     ) -> Result<(), AssemblyError> {
+        self.update_points_then(model, committed, u, points, rule, |_, _| {})
+    }
+
+    /// [`Self::update_points`], then `then(i, results)` on the results of every interface `i` in the same
+    /// parallel pass (one pass instead of two: on a loaded machine every pass waits for its slowest thread).
+    pub fn update_points_then(
+        &self,
+        model: &Model,
+        committed: &[[GbkState; 2]],
+        u: &[f64],
+        points: &mut [[PointResult; 2]],
+        rule: PointRule<'_>,
+        then: impl Fn(usize, &mut [PointResult; 2]) + Sync,
+    ) -> Result<(), AssemblyError> {
         points.par_iter_mut().enumerate().try_for_each(|(i, out)| {
             let f = &model.mesh.interfaces[i];
             let frame = &model.frames[i];
@@ -405,6 +419,7 @@ impl Assembler {
                     }
                 };
             }
+            then(i, out);
             Ok(())
         })
     }
@@ -421,15 +436,21 @@ impl Assembler {
         f_full: &mut [f64],
         values: Option<&mut [f64]>,
     ) -> Energies {
-        // Bulk: linear, f = K_bulk u over all node DOFs (parallel over rows); energy ½ uᵀ K u.
-        self.bulk_full.mul_vec(u, f_full);
+        // Bulk: linear, f = K_bulk u over all node DOFs (parallel over rows), side by side with the
+        // interface points' terms; energy ½ uᵀ K u.
+        let matrix = values.is_some();
+        let (bulk, terms) = (&self.bulk_full, &mut self.point_terms);
+        rayon::join(
+            || bulk.mul_vec(u, f_full),
+            || {
+                terms
+                    .par_chunks_mut(2)
+                    .enumerate()
+                    .for_each(|(i, t)| point_terms(model, i, &points[i], matrix, t))
+            },
+        );
         // sequential: a parallel float sum is not bit-reproducible
         let bulk_energy = 0.5 * u.iter().zip(f_full.iter()).map(|(a, b)| a * b).sum::<f64>();
-        let matrix = values.is_some();
-        self.point_terms
-            .par_chunks_mut(2)
-            .enumerate()
-            .for_each(|(i, terms)| point_terms(model, i, &points[i], matrix, terms));
         let mut energies = Energies {
             bulk: bulk_energy,
             ..Energies::default()
@@ -439,13 +460,19 @@ impl Assembler {
             energies.dissipation += t.dissipated;
         }
         let terms = &self.point_terms;
-        self.force_terms
-            .add_into(f_full, |slot| terms[slot as usize / 2].g[slot as usize % 2]);
-        if let Some(v) = values {
-            v.copy_from_slice(&self.bulk_values);
-            self.value_terms
-                .add_into(v, |slot| terms[slot as usize / 4].kg[slot as usize % 4]);
-        }
+        rayon::join(
+            || {
+                self.force_terms
+                    .add_into(f_full, |slot| terms[slot as usize / 2].g[slot as usize % 2])
+            },
+            || {
+                if let Some(v) = values {
+                    v.copy_from_slice(&self.bulk_values);
+                    self.value_terms
+                        .add_into(v, |slot| terms[slot as usize / 4].kg[slot as usize % 4]);
+                }
+            },
+        );
         energies
     }
 

@@ -232,9 +232,15 @@ impl<'m> System<'m> {
             None if self.n_held > 0 => PointRule::Held(&self.held),
             None => PointRule::Implicit,
         };
-        self.assembler
-            .update_points(model, committed, &self.u_full, &mut state.points, rule)?;
-        super::secant::apply(&mut state.points, previous, &self.frozen);
+        let frozen = &self.frozen;
+        self.assembler.update_points_then(
+            model,
+            committed,
+            &self.u_full,
+            &mut state.points,
+            rule,
+            |i, p| super::secant::apply_one(i, p, previous, frozen),
+        )?;
         let values = if matrix {
             Some(self.values.as_mut_slice())
         } else {

@@ -14,26 +14,37 @@ pub fn apply(
     previous: Option<&[[PointResult; 2]]>,
     frozen: &[[Option<Matrix2<f64>>; 2]],
 ) {
-    points.par_iter_mut().enumerate().for_each(|(i, now)| {
-        for (k, p) in now.iter_mut().enumerate() {
-            match previous.map(|prev| &prev[i][k]) {
-                Some(q) if !p.response.same_piece(&q.response) => {
-                    let du = p.jump - q.jump;
-                    let n2 = du.norm_squared();
-                    if n2 > 0.0 {
-                        let dt = p.response.traction - q.response.traction;
-                        let d = p.response.tangent;
-                        p.response.tangent = d + (dt - d * du) * du.transpose() / n2;
-                    }
+    points
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(i, now)| apply_one(i, now, previous, frozen));
+}
+
+/// [`apply`] to the two points of interface `i`.
+pub fn apply_one(
+    i: usize,
+    now: &mut [PointResult; 2],
+    previous: Option<&[[PointResult; 2]]>,
+    frozen: &[[Option<Matrix2<f64>>; 2]],
+) {
+    for (k, p) in now.iter_mut().enumerate() {
+        match previous.map(|prev| &prev[i][k]) {
+            Some(q) if !p.response.same_piece(&q.response) => {
+                let du = p.jump - q.jump;
+                let n2 = du.norm_squared();
+                if n2 > 0.0 {
+                    let dt = p.response.traction - q.response.traction;
+                    let d = p.response.tangent;
+                    p.response.tangent = d + (dt - d * du) * du.transpose() / n2;
                 }
-                _ => {
-                    if let Some(d) = frozen[i][k] {
-                        p.response.tangent = d;
-                    }
+            }
+            _ => {
+                if let Some(d) = frozen[i][k] {
+                    p.response.tangent = d;
                 }
             }
         }
-    });
+    }
 }
 
 #[cfg(test)]
