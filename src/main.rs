@@ -115,7 +115,7 @@ enum Command {
     Study(czfem::study::cli::StudyArgs),
     /// Benchmark the elastic disc (mesh, pattern, assembly, factorisations, solve, memory) at several sizes.
     Bench {
-        /// Element sizes (m), comma separated; the default reaches ≈ 1 M DOFs (h = 0.17 mm, about 3 GB).
+        /// Element sizes (m), comma separated; the default reaches ≈ 1 M DOFs (h = 0.17 mm, 3.7 GB peak).
         #[arg(long, default_value = "2e-3,1e-3,5e-4,2.5e-4,1.7e-4")]
         sizes: String,
         /// Repeats per timed stage (medians are reported).
