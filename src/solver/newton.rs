@@ -246,29 +246,15 @@ impl<'m> System<'m> {
         } else {
             PointRule::Implicit
         };
-        self.assembler
-            .update_points(model, committed, &self.u_full, &mut state.points, rule)?;
-        for (i, now) in state.points.iter_mut().enumerate() {
-            for (k, p) in now.iter_mut().enumerate() {
-                let before = previous.map(|prev| &prev[i][k]);
-                match before {
-                    Some(q) if !p.response.same_piece(&q.response) => {
-                        let du = p.jump - q.jump;
-                        let n2 = du.norm_squared();
-                        if n2 > 0.0 {
-                            let dt = p.response.traction - q.response.traction;
-                            let d = p.response.tangent;
-                            p.response.tangent = d + (dt - d * du) * du.transpose() / n2;
-                        }
-                    }
-                    _ => {
-                        if let Some(d) = self.frozen[i][k] {
-                            p.response.tangent = d;
-                        }
-                    }
-                }
-            }
-        }
+        let frozen = &self.frozen;
+        self.assembler.update_points_then(
+            model,
+            committed,
+            &self.u_full,
+            &mut state.points,
+            rule,
+            |i, p| super::secant::apply_one(i, p, previous, frozen),
+        )?;
         let values = if matrix {
             Some(self.values.as_mut_slice())
         } else {
@@ -472,7 +458,6 @@ impl<'m> System<'m> {
         let da: Vec<f64> = state.a.iter().zip(&start.a).map(|(a, b)| a - b).collect();
         let lin = constraint.linearise(
             self.model,
-            committed,
             &state.points,
             &state.a,
             &da,
@@ -563,6 +548,9 @@ impl<'m> System<'m> {
                 if rel > 0.9 * old && loose_ok(rel, &lin) {
                     return self.converged(state, it, true);
                 }
+            }
+            if lin.h.is_none() {
+                lin.h = constraint.gradient(self.model, committed, &state.points);
             }
             let (df, dr) = self.solve_bordered(settings.capture && it == 0)?;
             let (hdr, hdf) = match &lin.h {
