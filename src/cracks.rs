@@ -202,10 +202,98 @@ pub fn main_crack(mesh: &LacedMesh, cracked: &[bool], axis: usize) -> Option<Mai
     })
 }
 
+/// Where a Brazilian disc cracked: the first full crack's distance from the centre, and how far the main
+/// crack strays from the loaded diameter and whether it joins the jaws.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DiscCracks {
+    /// Centre (m) of the disc, the centre of the mesh's bounding box, and its radius R (m), half the
+    /// box's extent across the loading axis.
+    pub centre_m: [f64; 2],
+    pub radius_m: f64,
+    /// Distance from the centre of the first fully cracked interfaces (their mean midpoint), in R.
+    pub first_full_crack_r: Option<f64>,
+    /// Largest distance of the main crack's nodes from the loaded diameter (the line through the centre
+    /// along the loading axis), in R; `None` without a fully cracked interface.
+    pub main_crack_offset_r: Option<f64>,
+    /// Whether the main crack reaches the loaded jaw and the opposite one: a node of it within the jaw's
+    /// depth of the disc's end along the axis (the depth of the loading platen's group, the same at the
+    /// opposite end).
+    pub joins_loaded_jaw: bool,
+    pub joins_opposite_jaw: bool,
+}
+
+/// [`DiscCracks`] of a disc meshed as `mesh`, loaded along `axis` (0 = x, 1 = y) through the boundary
+/// group `loaded_group`, with fully cracked interfaces `cracked` (one flag per interface) and the first
+/// full crack at `first_full` (m). `None` when `loaded_group` has no node.
+///
+/// # Panics
+/// If `cracked` does not have one flag per interface (a caller's error, not an input's).
+pub fn disc_cracks(
+    mesh: &LacedMesh,
+    cracked: &[bool],
+    axis: usize,
+    loaded_group: &str,
+    first_full: Option<[f64; 2]>,
+) -> Option<DiscCracks> {
+    let across = 1 - axis;
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for x in &mesh.coords {
+        for c in 0..2 {
+            lo[c] = lo[c].min(x[c]);
+            hi[c] = hi[c].max(x[c]);
+        }
+    }
+    let centre = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
+    let radius = 0.5 * (hi[across] - lo[across]);
+    let half = 0.5 * (hi[axis] - lo[axis]);
+    let jaw = mesh.group(loaded_group).filter(|g| !g.nodes.is_empty())?;
+    let along = |x: &[f64; 2]| x[axis] - centre[axis];
+    let mean = jaw
+        .nodes
+        .iter()
+        .map(|&n| along(&mesh.coords[n]))
+        .sum::<f64>()
+        / jaw.nodes.len() as f64;
+    let side = if mean >= 0.0 { 1.0 } else { -1.0 };
+    // how far the jaw reaches into the disc from its end, with a round-off margin
+    let depth = jaw
+        .nodes
+        .iter()
+        .map(|&n| half - side * along(&mesh.coords[n]))
+        .fold(0.0f64, f64::max)
+        + 1e-9 * radius;
+    let main = main_crack(mesh, cracked, axis);
+    let mut nodes: Vec<usize> = main
+        .iter()
+        .flat_map(|c| c.members.iter())
+        .flat_map(|&i| mesh.interfaces[i].nodes)
+        .collect();
+    nodes.sort_unstable();
+    nodes.dedup();
+    let reaches = |s: f64| {
+        nodes
+            .iter()
+            .any(|&n| s * along(&mesh.coords[n]) >= half - depth)
+    };
+    let offset = nodes
+        .iter()
+        .map(|&n| (mesh.coords[n][across] - centre[across]).abs() / radius)
+        .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))));
+    Some(DiscCracks {
+        centre_m: centre,
+        radius_m: radius,
+        first_full_crack_r: first_full
+            .map(|p| ((p[0] - centre[0]).powi(2) + (p[1] - centre[1]).powi(2)).sqrt() / radius),
+        main_crack_offset_r: offset,
+        joins_loaded_jaw: reaches(side),
+        joins_opposite_jaw: reaches(-side),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::{insert_interfaces, InsertRule, Mesh};
+    use crate::mesh::{insert_interfaces, CurveGroup, InsertRule, Mesh};
 
     /// A 3 × 3 grid of unit squares (nodes `j * 4 + i` at (i, j)), each split by its rising diagonal.
     fn grid() -> LacedMesh {
@@ -235,7 +323,16 @@ mod tests {
             triangles,
             triangle_region: vec![0; n],
             regions: vec!["rock".into()],
-            curves: vec![],
+            curves: vec![
+                CurveGroup {
+                    name: "top".into(),
+                    edges: vec![[12, 13], [13, 14], [14, 15]],
+                },
+                CurveGroup {
+                    name: "bottom".into(),
+                    edges: vec![[0, 1], [1, 2], [2, 3]],
+                },
+            ],
             points: vec![],
         };
         insert_interfaces(&mesh, &InsertRule::All).unwrap()
@@ -287,5 +384,40 @@ mod tests {
         let modes = [0.0, 1.0, -1.0, 2.0, -2.0, 1.0];
         assert_eq!(softening_split(&modes), (3, 2));
         assert_eq!(softening_split(&[]), (0, 0));
+    }
+
+    #[test]
+    fn disc_cracks_measure_the_first_crack_the_offset_and_the_jaws() {
+        // The 3 × 3 grid as a "disc" loaded along y through `top`: centre (1.5, 1.5), R = 1.5.
+        let mesh = grid();
+        let mut cracked = vec![false; mesh.interfaces.len()];
+        let none = disc_cracks(&mesh, &cracked, 1, "top", None).unwrap();
+        assert_eq!((none.centre_m, none.radius_m), ([1.5, 1.5], 1.5));
+        assert_eq!(none.first_full_crack_r, None);
+        assert_eq!(none.main_crack_offset_r, None);
+        assert!(!none.joins_loaded_jaw && !none.joins_opposite_jaw);
+        assert!(disc_cracks(&mesh, &cracked, 1, "no_such_group", None).is_none());
+        // one crack x = 1 from y = 1 to 2: offset |1 − 1.5|/1.5, joins neither jaw
+        cracked[edge(&mesh, 5, 9)] = true;
+        let c = disc_cracks(&mesh, &cracked, 1, "top", Some([1.0, 2.0])).unwrap();
+        assert!((c.main_crack_offset_r.unwrap() - 1.0 / 3.0).abs() < 1e-15);
+        assert!((c.first_full_crack_r.unwrap() - 0.5f64.sqrt() / 1.5).abs() < 1e-15);
+        assert!(!c.joins_loaded_jaw && !c.joins_opposite_jaw);
+        // grown to the top (9–13): joins the loaded jaw only; then down the diagonal 5–0 to the corner
+        // (0, 0): both, offset |0 − 1.5|/1.5 = 1
+        cracked[edge(&mesh, 9, 13)] = true;
+        let c = disc_cracks(&mesh, &cracked, 1, "top", None).unwrap();
+        assert!(c.joins_loaded_jaw && !c.joins_opposite_jaw);
+        cracked[edge(&mesh, 0, 5)] = true;
+        let c = disc_cracks(&mesh, &cracked, 1, "top", None).unwrap();
+        assert!(c.joins_loaded_jaw && c.joins_opposite_jaw);
+        assert!((c.main_crack_offset_r.unwrap() - 1.0).abs() < 1e-15);
+        // loaded from the bottom instead: the same crack joins both, the sides swapped
+        let b = disc_cracks(&mesh, &cracked, 1, "bottom", None).unwrap();
+        assert!(b.joins_loaded_jaw && b.joins_opposite_jaw);
+        // a separate crack further out (x = 3 is the rim; 2–6 at x = 2) does not change the main one
+        cracked[edge(&mesh, 2, 6)] = true;
+        let c2 = disc_cracks(&mesh, &cracked, 1, "top", None).unwrap();
+        assert_eq!(c2.main_crack_offset_r, c.main_crack_offset_r);
     }
 }

@@ -103,6 +103,10 @@ enum Command {
         /// gmsh seeds per size (1..=N).
         #[arg(long, default_value_t = 1)]
         seeds: usize,
+        /// Block structures per size and gmsh seed (`[blocks] seed` = 1..=N; a case with `[blocks]`):
+        /// h refines inside fixed blocks, the block seed is an axis of its own.
+        #[arg(long)]
+        block_seeds: Option<usize>,
         /// Runs in parallel (each run also uses rayon for assembly).
         #[arg(long, default_value_t = 1)]
         jobs: usize,
@@ -251,19 +255,33 @@ fn dispatch(command: Command) -> Result<()> {
             case,
             sizes,
             seeds,
+            block_seeds,
             jobs,
             out,
         } => {
             let c = Case::load(&case)?;
             let sizes = czfem::study::parse_sizes(&sizes)?;
             let runner = czfem::study::Runner::Process(std::env::current_exe()?);
-            let rows = czfem::study::converge_with(&c, &sizes, seeds, jobs, &out, &runner, &|r| {
+            let progress = |r: &czfem::study::StudyRow| {
                 let (size, seed) = (r.size.unwrap_or(f64::NAN), r.seed.unwrap_or(0));
+                let blocks = r
+                    .block_seed
+                    .map_or(String::new(), |b| format!(", block seed {b}"));
                 eprintln!(
-                    "h = {size:.3e} m, seed {seed}: {} ({:.1} s)",
+                    "h = {size:.3e} m, seed {seed}{blocks}: {} ({:.1} s)",
                     r.status, r.wall_s
                 );
-            })?;
+            };
+            let rows = czfem::study::converge_with(
+                &c,
+                &sizes,
+                seeds,
+                block_seeds,
+                jobs,
+                &out,
+                &runner,
+                &progress,
+            )?;
             println!("{}", czfem::study::summary_table(&rows));
             // The figure is not written when no run counts (none passed its peak or completed).
             if out.join("convergence.png").is_file() {

@@ -239,6 +239,10 @@ pub fn run(case: &Case, options: &RunOptions) -> Result<RunResult, Error> {
     record_strengths(&mut summary, case, &model, &mesh, &outcome);
     let written = writer.finish(&outcome);
     summary.main_crack_final = writer.main_crack_final();
+    if case.report.test == TestKind::Brazilian {
+        let first = outcome.first_full_crack.as_ref().map(|c| c.position_m);
+        summary.disc_cracks = writer.disc_cracks_final(first);
+    }
     if let Err(e) = &written {
         summary.status = format!(
             "stopped: writing the results failed: {e} (the computation: {})",
@@ -342,6 +346,7 @@ fn record_outcome(
     summary.lu_fallbacks = writer.lu_fallbacks;
     summary.lu_refinements = writer.lu_refinements;
     summary.frozen_secant_points = writer.frozen_secant_points;
+    summary.held_released_points = writer.held_released_points;
     summary.assembly_s = writer.assembly_s;
     summary.factorisation_s = writer.factorisation_s;
     summary.peak_load_N = peak.load_n;

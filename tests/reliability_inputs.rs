@@ -165,6 +165,28 @@ fn meaningless_values_are_refused() {
         ("", "phi_deg", "phi_deg = 1e-9"),
         ("", "phi_deg", "phi_deg = 1e-6"),
     ];
+    // `relaxed_equilibria` marks the end of a relaxation: refused without relaxation steps, taken with them
+    let control =
+        |extra: &str| mode_i(|t| t.replace("[control]\n", &format!("[control]\n{extra}\n")));
+    let e = Case::parse(&control("relaxed_equilibria = true"), Path::new("c.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("control.relaxed_equilibria") && e.contains("relaxation = true"),
+        "{e}"
+    );
+    let e = Case::parse(
+        &control("relaxation = true\nrelaxation_tolerance = 1e-3"),
+        Path::new("c.toml"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("control.relaxation_tolerance"), "{e}");
+    Case::parse(
+        &control("relaxed_equilibria = true\nrelaxation = true\nrelease_held = true\nrelaxation_tolerance = 1e-6"),
+        Path::new("c.toml"),
+    )
+    .unwrap();
     for (append, key, phi) in cases {
         let text = mode_i(|t| {
             let t = if phi.is_empty() {

@@ -411,3 +411,140 @@ fn folders_never_collide_and_reruns_do_only_what_is_not_done() {
     let (_, fields) = read_csv(&out.join("convergence.csv"));
     assert_eq!(fields.len(), 2);
 }
+
+/// A block case (the UCS specimen of meshes/ucs_specimen.geo cut into Voronoi blocks of d = 25 mm,
+/// interfaces on the block boundaries) loaded elastically to 2 MPa under load control.
+fn block_case(dir: &Path) -> Case {
+    let geo = root().join("meshes/ucs_specimen.geo");
+    let text = format!(
+        r#"
+name = "block_study"
+[mesh]
+file = "{geo}"
+size = 12.5e-3
+[analysis]
+type = "plane_strain"
+thickness = 1.0
+[materials.sr1]
+young = 5e9
+poisson = 0.25
+[materials.sr1.cohesive]
+sigma_t0 = 2e6
+c0 = 6e6
+phi_deg = 35
+GfI = 20
+GfII = 200
+[regions]
+rock = "sr1"
+[blocks]
+type = "voronoi"
+size = 25e-3
+seed = 1
+[interfaces]
+insert = {{ curves = ["block_boundaries"] }}
+[[platens]]
+name = "top_platen"
+group = "top"
+direction = "y"
+force = -1.0
+friction = "bonded"
+[[platens]]
+name = "bottom_platen"
+group = "bottom"
+direction = "y"
+fixed = true
+friction = "bonded"
+[control]
+mode = "load"
+target_load_factor = 1e5
+load_steps = 2
+"#,
+        geo = geo.display()
+    );
+    let path = dir.join("block_study.toml");
+    std::fs::write(&path, &text).expect("write case");
+    Case::parse(&text, &path).expect("block case")
+}
+
+#[test]
+fn a_block_seed_axis_reseeds_the_blocks_at_every_size() {
+    require_gmsh();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let case = block_case(dir.path());
+    let out = dir.path().join("study");
+    let rows = czfem::study::converge_with(
+        &case,
+        &[8e-3, 12.5e-3],
+        1,
+        Some(2),
+        1,
+        &out,
+        &czfem::study::Runner::InProcess,
+        &|_| {},
+    )
+    .expect("study");
+    // sizes decreasing, then gmsh seed, then block seed; every run elastic to the target load
+    let keys: Vec<(f64, Option<u64>, Option<u64>)> = rows
+        .iter()
+        .map(|r| (r.size.unwrap(), r.seed, r.block_seed))
+        .collect();
+    assert_eq!(
+        keys,
+        vec![
+            (12.5e-3, Some(1), Some(1)),
+            (12.5e-3, Some(1), Some(2)),
+            (8e-3, Some(1), Some(1)),
+            (8e-3, Some(1), Some(2)),
+        ]
+    );
+    for r in &rows {
+        assert_eq!(r.status, "completed", "{r:?}");
+        let peak = r.peak_load_n.unwrap();
+        assert!((peak - 1e5).abs() <= 1e-9 * 1e5, "{peak}");
+    }
+    let interfaces: Vec<usize> = rows.iter().map(|r| r.interfaces.unwrap()).collect();
+    // another block seed, another block structure (another set of block-boundary interfaces) …
+    assert_ne!(interfaces[0], interfaces[1], "{interfaces:?}");
+    assert_ne!(interfaces[2], interfaces[3], "{interfaces:?}");
+    // … and a finer h, more interfaces on the same block boundaries
+    assert!(interfaces[2] > interfaces[0] && interfaces[3] > interfaces[1]);
+    // the CSV carries the block seed
+    let csv = std::fs::read_to_string(out.join("convergence.csv")).expect("csv");
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = header
+        .iter()
+        .position(|h| *h == "block_seed")
+        .expect("column");
+    let seeds: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(col).unwrap())
+        .collect();
+    assert_eq!(seeds, ["1", "2", "1", "2"]);
+    // refused: no block seed, and a case without blocks
+    let e = czfem::study::converge_with(
+        &case,
+        &[8e-3],
+        1,
+        Some(0),
+        1,
+        &dir.path().join("x"),
+        &czfem::study::Runner::InProcess,
+        &|_| {},
+    )
+    .expect_err("refused");
+    assert!(e.to_string().contains("block seed"), "{e}");
+    let bar = bar_case(dir.path(), "{ alpha = 50 }", 2e-4, "");
+    let e = czfem::study::converge_with(
+        &bar,
+        &[0.01],
+        1,
+        Some(2),
+        1,
+        &dir.path().join("y"),
+        &czfem::study::Runner::InProcess,
+        &|_| {},
+    )
+    .expect_err("refused");
+    assert!(e.to_string().contains("no [blocks] table"), "{e}");
+}

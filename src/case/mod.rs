@@ -509,6 +509,27 @@ pub struct ControlSpec {
     /// absorbs booked in the ledger (`solver::path::RELAX_AFTER_ATTEMPTS`). Takes precedence over `rescue`.
     #[serde(default)]
     pub relaxation: bool,
+    /// The last step of a relaxation, whose out-of-balance force is below `loose_tolerance` of the load, is
+    /// an equilibrium: marked `relaxed` in path.csv and counted for the peak (default: every relaxation
+    /// step is `relaxation` and none is a peak).
+    #[serde(default)]
+    pub relaxed_equilibria: bool,
+    /// A point held elastic that overshoots its strength surface at convergence is released and the
+    /// iteration goes on, instead of failing the step (`solver::held`).
+    #[serde(default)]
+    pub release_held: bool,
+    /// Out-of-balance force (relative to the load) below which a relaxation has reached its equilibrium;
+    /// default `loose_tolerance`.
+    #[serde(default)]
+    pub relaxation_tolerance: Option<f64>,
+}
+
+impl ControlSpec {
+    /// The out-of-balance force, relative to the load, that ends a relaxation (`relaxation_tolerance`, else
+    /// `loose_tolerance`).
+    pub fn relaxation_end(&self) -> f64 {
+        self.relaxation_tolerance.unwrap_or(self.loose_tolerance)
+    }
 }
 
 fn default_tolerance() -> f64 {
@@ -553,6 +574,9 @@ impl Default for ControlSpec {
             energy_tolerance: default_energy_tolerance(),
             rescue: false,
             relaxation: false,
+            relaxed_equilibria: false,
+            release_held: false,
+            relaxation_tolerance: None,
         }
     }
 }
@@ -1010,6 +1034,23 @@ impl Case {
             return Err(self.invalid(
                 "control.energy_tolerance",
                 format!("must lie in (0, 1], got {}", c.energy_tolerance),
+            ));
+        }
+        if let Some(t) = c.relaxation_tolerance {
+            if !(t >= c.tolerance && t <= c.loose_tolerance) {
+                return Err(self.invalid(
+                    "control.relaxation_tolerance",
+                    format!(
+                        "must lie in [tolerance, loose_tolerance] = [{:e}, {:e}], got {t}",
+                        c.tolerance, c.loose_tolerance
+                    ),
+                ));
+            }
+        }
+        if c.relaxed_equilibria && !c.relaxation {
+            return Err(self.invalid(
+                "control.relaxed_equilibria",
+                "marks the end of a relaxation as an equilibrium, so it needs `relaxation = true`",
             ));
         }
         Ok(())

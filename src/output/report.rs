@@ -108,6 +108,18 @@ pub fn final_report(s: &Summary, out_dir: &Path) -> String {
             1e3 * c.specimen_to_m
         );
     }
+    if let Some(d) = &s.disc_cracks {
+        let r = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.2} R"));
+        let _ = writeln!(
+            t,
+            "  disc        first full crack {} from the centre; main crack up to {} from the loaded diameter, \
+             joins the loaded jaw: {}, the opposite jaw: {}",
+            r(d.first_full_crack_r),
+            r(d.main_crack_offset_r),
+            if d.joins_loaded_jaw { "yes" } else { "no" },
+            if d.joins_opposite_jaw { "yes" } else { "no" }
+        );
+    }
     let _ = writeln!(
         t,
         "  energy      W = {:.4e} J, stored {:.4e} J, dissipated {:.4e} J, imbalance {:.2e} (max {:.2e})",

@@ -11,7 +11,9 @@
 //! (cumulative dissipated energy per unit interface area, J/m²).
 
 use crate::case::{Case, TestKind, VtuEncoding};
-use crate::cracks::{interface_damage, interface_mode, loading_axis, main_crack, MainCrack};
+use crate::cracks::{
+    disc_cracks, interface_damage, interface_mode, loading_axis, main_crack, DiscCracks, MainCrack,
+};
 use crate::law::gbk::GbkState;
 use crate::model::Model;
 use crate::output::csv::write_path_csv;
@@ -81,6 +83,7 @@ pub struct RunWriter<'m> {
     pub lu_fallbacks: usize,
     pub lu_refinements: usize,
     pub frozen_secant_points: usize,
+    pub held_released_points: usize,
     pub assembly_s: f64,
     pub factorisation_s: f64,
 }
@@ -149,6 +152,7 @@ impl<'m> RunWriter<'m> {
             lu_fallbacks: 0,
             lu_refinements: 0,
             frozen_secant_points: 0,
+            held_released_points: 0,
             assembly_s: 0.0,
             factorisation_s: 0.0,
         })
@@ -341,6 +345,21 @@ impl<'m> RunWriter<'m> {
         main_crack_of(self.model, self.last.as_ref()?)
     }
 
+    /// [`crate::cracks::disc_cracks`] of the last step written, the loading platen's group the loaded jaw,
+    /// with the first full crack at `first_full` (m); `None` without a loading platen.
+    pub fn disc_cracks_final(&self, first_full: Option<[f64; 2]>) -> Option<DiscCracks> {
+        let s = self.last.as_ref()?;
+        let cracked: Vec<bool> = s.modes.iter().map(|m| m.abs() == 2.0).collect();
+        let group = &self.model.platens[self.model.load_platen?].group;
+        disc_cracks(
+            &self.model.mesh,
+            &cracked,
+            loading_axis(self.model)?,
+            group,
+            first_full,
+        )
+    }
+
     fn draw_figures(&self, outcome: &PathOutcome) -> Result<(), plot::PlotError> {
         let r = &outcome.records;
         if r.len() < 2 {
@@ -500,6 +519,7 @@ impl Observer for RunWriter<'_> {
         self.lu_fallbacks = view.system.lu.frontal_refusals();
         self.lu_refinements = view.system.lu.refinements();
         self.frozen_secant_points = view.system.frozen_secants;
+        self.held_released_points = view.system.points_released;
         self.assembly_s = view.system.time_assembly;
         self.factorisation_s = view.system.time_factor;
         self.records.push(rec.clone());

@@ -3,7 +3,7 @@
 //! Written at the start with `status = "running"` and rewritten at the end, atomically, so a crashed run never
 //! leaves a summary that looks complete.
 
-use crate::cracks::MainCrack;
+use crate::cracks::{DiscCracks, MainCrack};
 use crate::output::atomic::write_atomic;
 use crate::solver::path::FirstCrack;
 use serde::Serialize;
@@ -42,6 +42,9 @@ pub struct Summary {
     /// Point-steps (failed attempts included) in which a fully damaged point kept its secant tangent after flipping between pieces of
     /// its law (`solver::newton::FREEZE_SECANT_AFTER_FLIPS`).
     pub frozen_secant_points: usize,
+    /// Held points released because they overshot their strength surface at convergence
+    /// (`control.release_held`, `solver::held`), over the run, failed attempts included.
+    pub held_released_points: usize,
     /// Steps taken as rescue steps (IMPL-EX, `control.rescue`), in order.
     pub rescue_steps: Vec<usize>,
     /// Relaxation steps (`control.relaxation`; damped steps at a held control value, not equilibria), in
@@ -94,6 +97,8 @@ pub struct Summary {
     /// The main crack at the end: the connected set of fully cracked interfaces reaching furthest along
     /// the loading platen's axis, with its extent and the specimen's (`cracks::main_crack`).
     pub main_crack_final: Option<MainCrack>,
+    /// `[report] test = "brazilian"`: where the disc cracked (`cracks::disc_cracks`, at the end).
+    pub disc_cracks: Option<DiscCracks>,
     pub first_softening: Option<FirstCrack>,
     pub first_full_crack: Option<FirstCrack>,
     /// Automatic mode switches `(step, from, to)`.

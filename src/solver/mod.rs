@@ -1,8 +1,9 @@
 //! The nonlinear solver: bordered Newton iterations (`newton`), path-following constraints (`control`) and
-//! the stepping strategy with automatic switching, cut-back and stop rules (`path`), and the diagnosis of
-//! singular and ill-conditioned systems (`singular`).
+//! the stepping strategy with automatic switching, cut-back and stop rules (`path`), the release of held
+//! points that overshoot (`held`), and the diagnosis of singular and ill-conditioned systems (`singular`).
 
 pub mod control;
+pub mod held;
 pub mod newton;
 pub mod path;
 pub mod singular;

@@ -6,6 +6,7 @@
 //! Converged when `‖r‖ ≤ tol · max(‖λ f̂ + f_c‖, F_floor)` and `|g| ≤ tol · scale(g)`.
 
 use super::control::{Constraint, Linearised};
+use super::held::release_overshooting;
 use crate::assembly::{Assembler, AssemblyError, Energies, PointResult, PointRule};
 use crate::law::gbk::{GbkState, Regime};
 use crate::linsolve::{LuSolver, Pattern, SolveError};
@@ -102,6 +103,13 @@ pub struct System<'m> {
     /// Points held elastic in the current step, and how often each switched regime in it.
     held: Vec<[bool; 2]>,
     n_held: usize,
+    /// Held points released in the current step because they overshot ([`Self::release_held`]).
+    released: Vec<[bool; 2]>,
+    /// Release a held point that overshoots its strength surface at convergence and iterate on, instead of
+    /// failing the step.
+    pub release_held: bool,
+    /// Point releases over the run.
+    pub points_released: usize,
     flips: Vec<[u8; 2]>,
     /// Changes of piece of every point between accepted iterates of the current step, and the secant
     /// tangent frozen for those that reached [`FREEZE_SECANT_AFTER_FLIPS`].
@@ -182,6 +190,9 @@ impl<'m> System<'m> {
             factorisations: 0,
             held: vec![[false; 2]; model.mesh.interfaces.len()],
             n_held: 0,
+            released: vec![[false; 2]; model.mesh.interfaces.len()],
+            release_held: false,
+            points_released: 0,
             flips: vec![[0; 2]; model.mesh.interfaces.len()],
             piece_flips: vec![[0; 2]; model.mesh.interfaces.len()],
             frozen: vec![[None; 2]; model.mesh.interfaces.len()],
@@ -497,6 +508,7 @@ impl<'m> System<'m> {
         self.piece_flips.iter_mut().for_each(|f| *f = [0; 2]);
         self.frozen.iter_mut().for_each(|f| *f = [None; 2]);
         self.n_held = 0;
+        self.released.iter_mut().for_each(|r| *r = [false; 2]);
         let loose_ok = |rel: f64, lin: &Linearised| {
             rel <= settings.loose_tolerance
                 && lin.g.abs() <= settings.loose_tolerance * lin.scale.max(f64::MIN_POSITIVE)
@@ -521,16 +533,13 @@ impl<'m> System<'m> {
             let g_ok = lin.g.abs() <= settings.tolerance * lin.scale.max(f64::MIN_POSITIVE)
                 || lin.g == 0.0;
             if debug_enabled() {
-                let mut regimes = std::collections::BTreeMap::new();
-                for p in state.points.iter().flatten() {
-                    *regimes.entry(p.response.regime.name()).or_insert(0usize) += 1;
-                }
-                eprintln!(
-                    "    it {it:2}: rel {rel:.3e}  g {:.3e} (scale {:.3e})  λ {:.6e}  {regimes:?}",
-                    lin.g, lin.scale, state.lambda
-                );
+                debug_iteration(it, rel, &lin, state);
             }
             if it > 0 && rel <= settings.tolerance && g_ok {
+                if let Some(m) = self.release(committed, start, state, constraint, settings)? {
+                    (rel, lin) = m;
+                    continue;
+                }
                 return self.converged(state, it, false);
             }
             if it == settings.max_iterations {
@@ -556,6 +565,10 @@ impl<'m> System<'m> {
                     return Err(NewtonFailure::Stagnating(rel));
                 }
                 if rel > 0.9 * old && loose_ok(rel, &lin) {
+                    if let Some(m) = self.release(committed, start, state, constraint, settings)? {
+                        (rel, lin) = m;
+                        continue;
+                    }
                     return self.converged(state, it, true);
                 }
             }
@@ -663,7 +676,11 @@ impl System<'_> {
         for (i, (p, q)) in now.iter().zip(before).enumerate() {
             for k in 0..2 {
                 let (a, b) = (p[k].response.regime, q[k].response.regime);
-                if a == b || (a != Regime::Elastic && b != Regime::Elastic) || self.held[i][k] {
+                if a == b
+                    || (a != Regime::Elastic && b != Regime::Elastic)
+                    || self.held[i][k]
+                    || self.released[i][k]
+                {
                     continue;
                 }
                 self.flips[i][k] = self.flips[i][k].saturating_add(1);
@@ -707,6 +724,41 @@ impl System<'_> {
                 }
             }
         }
+    }
+
+    /// [`Self::release_overshooting`], and the residual and constraint measured again if a point was
+    /// released (the iteration then goes on).
+    fn release(
+        &mut self,
+        committed: &[[GbkState; 2]],
+        start: &State,
+        state: &mut State,
+        constraint: &Constraint<'_>,
+        settings: &NewtonSettings,
+    ) -> Result<Option<(f64, Linearised)>, NewtonFailure> {
+        if !self.release_overshooting(state) {
+            return Ok(None);
+        }
+        self.measure(committed, start, state, constraint, settings, None)
+            .map(Some)
+    }
+
+    /// With [`Self::release_held`]: releases the held points whose overshoot exceeds [`HELD_OVERSHOOT`]
+    /// (`solver::held`); returns whether one was released.
+    fn release_overshooting(&mut self, state: &State) -> bool {
+        if !self.release_held || self.n_held == 0 {
+            return false;
+        }
+        let laws = &self.model.laws;
+        let ratio = |i: usize, k: usize| match &laws[i] {
+            InterfaceLaw::Gbk(law) => state.points[i][k].overshoot / law.sigma_t0(),
+            _ => 0.0,
+        };
+        let released =
+            release_overshooting(&mut self.held, &mut self.released, ratio, HELD_OVERSHOOT);
+        self.n_held -= released;
+        self.points_released += released;
+        released > 0
     }
 
     /// The converged result, after checking the overshoot of the held points.
@@ -826,6 +878,18 @@ fn debug_switches(
 /// Relative tangent change between two iterates, within one regime and trial branch, that
 /// `CZFEM_DEBUG_POINTS=1` reports as a kink of the law that no label marks.
 const UNLABELLED_KINK: f64 = 0.05;
+
+/// The line `CZFEM_DEBUG_NEWTON=1` prints for iteration `it`: residual, constraint, λ and the regimes.
+fn debug_iteration(it: usize, rel: f64, lin: &Linearised, state: &State) {
+    let mut regimes = std::collections::BTreeMap::new();
+    for p in state.points.iter().flatten() {
+        *regimes.entry(p.response.regime.name()).or_insert(0usize) += 1;
+    }
+    eprintln!(
+        "    it {it:2}: rel {rel:.3e}  g {:.3e} (scale {:.3e})  λ {:.6e}  {regimes:?}",
+        lin.g, lin.scale, state.lambda
+    );
+}
 
 /// `CZFEM_DEBUG_NEWTON=1` prints every iteration (diagnostics).
 fn debug_enabled() -> bool {

@@ -572,7 +572,8 @@ impl<'m, 'o> Runner<'m, 'o> {
                 "indirect control needs control.monitor".into(),
             ));
         }
-        let system = System::new(model)?;
+        let mut system = System::new(model)?;
+        system.release_held = ctl.release_held;
         Ok(Runner {
             model,
             ctl,
@@ -924,7 +925,12 @@ impl<'m, 'o> Runner<'m, 'o> {
             if relaxing.is_some() {
                 // a relaxation step is no equilibrium: its damped balance needs no more accuracy than the
                 // out-of-balance that ends the relaxation
-                settings.tolerance = (self.ctl.tolerance * settings.loose_tolerance).sqrt();
+                // (and none less than the out-of-balance that ends it: `control.relaxation_tolerance`)
+                let end = self.ctl.relaxation_end();
+                settings.tolerance = (self.ctl.tolerance * settings.loose_tolerance)
+                    .sqrt()
+                    .min(end);
+                settings.loose_tolerance = settings.loose_tolerance.min(end);
             }
             self.system.extrapolation = match &self.rescue_basis {
                 Some((du, _)) if rescue => {
@@ -1129,10 +1135,14 @@ impl<'m, 'o> Runner<'m, 'o> {
                         }
                     }
                     let mut rec = self.record(step, iterations, plan.size);
+                    // (`control.relaxed_equilibria`: the end of a relaxation is an equilibrium to the
+                    // loose tolerance, as a loosely converged step is)
+                    let equilibrium =
+                        relaxing.is_none() || (relaxed && self.ctl.relaxed_equilibria);
                     if relaxing.is_some() || jump {
-                        rec.control_mode = "relaxation";
+                        rec.control_mode = if equilibrium { "relaxed" } else { "relaxation" };
                     }
-                    let is_peak = rec.load_n > self.peak_load && relaxing.is_none() && !jump;
+                    let is_peak = rec.load_n > self.peak_load && equilibrium && !jump;
                     let step_dissipation = dd;
                     self.emit(rec, is_peak)?;
                     if relaxing.is_some() {
@@ -1150,7 +1160,7 @@ impl<'m, 'o> Runner<'m, 'o> {
                                             p.best,
                                             p.best_step,
                                             self.last_load(),
-                                            self.ctl.loose_tolerance
+                                            self.ctl.relaxation_end()
                                         ),
                                         false,
                                     ));
@@ -1494,7 +1504,7 @@ impl<'m, 'o> Runner<'m, 'o> {
         let settings = self.newton_settings(self.mode);
         let scale = (self.state.lambda.abs() * self.f_ref_norm).max(settings.force_floor);
         let out = norm(&force) / scale.max(f64::MIN_POSITIVE);
-        if out <= self.ctl.loose_tolerance {
+        if out <= self.ctl.relaxation_end() {
             let moved = (self.state.lambda - lambda).abs() > 1e-9 * lambda.abs()
                 || self.ledger.dissipated - dissipated > 1e-9 * dissipated.abs();
             self.relaxations_in_a_row = if moved {

@@ -50,12 +50,15 @@ pub fn gather(dir: &Path, manifest: &Manifest) -> Vec<Entry> {
         .map(|(run, state)| {
             let row = match &state {
                 RunState::Done(r) | RunState::Failed(r) => r.clone(),
-                other => StudyRow::empty(
-                    param(run, "mesh.size"),
-                    param(run, "mesh.seed").map(|s| s as u64),
-                    run.dir.clone(),
-                    format!("{}: {}", other.word(), other.detail()),
-                ),
+                other => StudyRow {
+                    block_seed: param(run, "blocks.seed").map(|s| s as u64),
+                    ..StudyRow::empty(
+                        param(run, "mesh.size"),
+                        param(run, "mesh.seed").map(|s| s as u64),
+                        run.dir.clone(),
+                        format!("{}: {}", other.word(), other.detail()),
+                    )
+                },
             };
             Entry {
                 run: run.clone(),

@@ -1,7 +1,9 @@
 //! `czfem converge`: the mesh study, the short form of a study file with the axes `mesh.size` (decreasing)
 //! × `mesh.seed` (`1..=seeds`, a seed selects a different, equally valid triangulation of the same nominal
-//! size, see [`crate::mesh::gmsh`]) and `[set] output.vtu_every = 0` (a run writes its VTU only at the first,
-//! the peak and the last step), run by the local executor.
+//! size, see [`crate::mesh::gmsh`]), for a case with `[blocks]` optionally × `blocks.seed` (`1..=block_seeds`:
+//! a different block structure of the same block size, while h refines inside fixed blocks), and `[set]
+//! output.vtu_every = 0` (a run writes its VTU only at the first, the peak and the last step), run by the
+//! local executor.
 //!
 //! It writes the study folder of [`super::manifest`] (with a generated `study.toml`, so `czfem study status`
 //! and `collect` work on it) and:
@@ -83,11 +85,32 @@ pub fn converge(
     converge_with_progress(case, sizes, seeds, jobs, out_dir, &|_| {})
 }
 
-/// The study `converge` runs (checked: sizes, seeds, jobs, run count, a `.geo` to remesh).
+/// The block-seed axis of a study: `1..=n` for a case with `[blocks]`; refused for `n = 0` or a case
+/// without blocks.
+fn block_axis(case: &Case, block_seeds: Option<usize>) -> Result<Option<usize>, StudyError> {
+    match block_seeds {
+        None => Ok(None),
+        Some(0) => Err(StudyError::Invalid {
+            parameter: "block-seeds",
+            message: "need at least one block seed".into(),
+        }),
+        Some(_) if case.blocks.is_none() => Err(StudyError::Invalid {
+            parameter: "block-seeds",
+            message: format!(
+                "the case {} has no [blocks] table: there is no block structure to reseed",
+                case.path.display()
+            ),
+        }),
+        Some(n) => Ok(Some(n)),
+    }
+}
+
+/// The study `converge` runs (checked: sizes, seeds, block seeds, jobs, run count, a `.geo` to remesh).
 pub fn mesh_study(
     case: &Case,
     sizes: &[f64],
     seeds: usize,
+    block_seeds: Option<usize>,
     jobs: usize,
     out_dir: &Path,
 ) -> Result<StudySpec, StudyError> {
@@ -98,21 +121,27 @@ pub fn mesh_study(
             message: "need at least one seed".into(),
         });
     }
+    let block_seeds = block_axis(case, block_seeds)?;
     if jobs == 0 {
         return Err(StudyError::Invalid {
             parameter: "jobs",
             message: "need at least one worker".into(),
         });
     }
-    match sizes.len().checked_mul(seeds) {
+    match sizes
+        .len()
+        .checked_mul(seeds)
+        .and_then(|n| n.checked_mul(block_seeds.unwrap_or(1)))
+    {
         Some(n) if n <= MAX_RUNS => {}
         _ => {
             return Err(StudyError::Invalid {
                 parameter: "seeds",
                 message: format!(
-                    "{} sizes × {seeds} seeds is more than the limit of {MAX_RUNS} runs per study",
-                    sizes.len()
-                ),
+                "{} sizes × {seeds} seeds{} is more than the limit of {MAX_RUNS} runs per study",
+                sizes.len(),
+                block_seeds.map_or(String::new(), |b| format!(" × {b} block seeds"))
+            ),
             })
         }
     }
@@ -135,21 +164,28 @@ pub fn mesh_study(
     let mut sorted = sizes.to_vec();
     sorted.sort_by(|a, b| b.total_cmp(a));
     let key = |s: &str| s.split('.').map(String::from).collect::<Vec<_>>();
+    let mut axes = vec![
+        Axis {
+            key: key("mesh.size"),
+            values: sorted.into_iter().map(toml::Value::Float).collect(),
+        },
+        Axis {
+            key: key("mesh.seed"),
+            values: (1..=seeds as i64).map(toml::Value::Integer).collect(),
+        },
+    ];
+    if let Some(n) = block_seeds {
+        axes.push(Axis {
+            key: key("blocks.seed"),
+            values: (1..=n as i64).map(toml::Value::Integer).collect(),
+        });
+    }
     Ok(StudySpec {
         file: out_dir.join("study.toml"),
         name: case.name(),
         case: case.path.clone(),
         combine: Combine::Product,
-        axes: vec![
-            Axis {
-                key: key("mesh.size"),
-                values: sorted.into_iter().map(toml::Value::Float).collect(),
-            },
-            Axis {
-                key: key("mesh.seed"),
-                values: (1..=seeds as i64).map(toml::Value::Integer).collect(),
-            },
-        ],
+        axes,
         set: vec![Setting {
             key: key("output.vtu_every"),
             value: toml::Value::Integer(0),
@@ -170,6 +206,7 @@ pub fn converge_with_progress(
         case,
         sizes,
         seeds,
+        None,
         jobs,
         out_dir,
         &Runner::InProcess,
@@ -177,19 +214,23 @@ pub fn converge_with_progress(
     )
 }
 
-/// [`converge_with_progress`] with each run executed by `runner` (`czfem converge` runs child processes).
+/// [`converge_with_progress`] with `block_seeds` block structures per size and gmsh seed (a case with
+/// `[blocks]`; `None`: the case's own) and each run executed by `runner` (`czfem converge` runs child
+/// processes).
+#[allow(clippy::too_many_arguments)]
 pub fn converge_with(
     case: &Case,
     sizes: &[f64],
     seeds: usize,
+    block_seeds: Option<usize>,
     jobs: usize,
     out_dir: &Path,
     runner: &Runner,
     progress: &(dyn Fn(&StudyRow) + Sync),
 ) -> Result<Vec<StudyRow>, StudyError> {
-    let spec = mesh_study(case, sizes, seeds, jobs, out_dir)?;
+    let spec = mesh_study(case, sizes, seeds, block_seeds, jobs, out_dir)?;
     let plan = plan(&spec)?;
-    let axes = vec!["mesh.size".to_string(), "mesh.seed".to_string()];
+    let axes: Vec<String> = spec.axes.iter().map(|a| a.key.join(".")).collect();
     let manifest = Manifest::of(&spec.name, "product", axes, &plan);
     prepare(out_dir, &manifest, &plan, &spec.to_toml())?;
     let todo: Vec<usize> = gather(out_dir, &manifest)
@@ -208,8 +249,15 @@ pub fn converge_with(
     let points: Vec<(f64, &StudyRow)> =
         rows.iter().filter_map(|r| r.size.map(|h| (h, r))).collect();
     let name = case.name();
-    let title =
-        |n: usize, per: usize| format!("{name}: mesh convergence ({n} sizes × {per} seeds)");
+    let title = |n: usize, per: usize| {
+        match block_seeds {
+        Some(b) => format!(
+            "{name}: mesh convergence at fixed blocks ({n} sizes × {per} runs: {} seeds × {b} block seeds)",
+            per / b.max(1)
+        ),
+        None => format!("{name}: mesh convergence ({n} sizes × {per} seeds)"),
+    }
+    };
     write_or_remove(
         &out_dir.join("convergence.png"),
         &title,

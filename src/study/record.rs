@@ -31,6 +31,9 @@ pub struct StudyRow {
     pub size: Option<f64>,
     /// gmsh seed; `None` when the run did not set one.
     pub seed: Option<u64>,
+    /// Block-structure seed (`[blocks] seed`); `None` for a case without blocks.
+    #[serde(default)]
+    pub block_seed: Option<u64>,
     pub triangles: Option<usize>,
     pub interfaces: Option<usize>,
     pub dofs: Option<usize>,
@@ -70,6 +73,7 @@ impl StudyRow {
         StudyRow {
             size,
             seed,
+            block_seed: None,
             triangles: None,
             interfaces: None,
             dofs: None,
@@ -262,6 +266,7 @@ fn execute(case: &Case, dir: &Path) -> StudyRow {
         PathBuf::new(),
         String::new(),
     );
+    row.block_seed = case.blocks.as_ref().map(|b| b.seed);
     match result {
         Ok(Ok(r)) => {
             let s = &r.summary;

@@ -10,7 +10,7 @@ use std::path::Path;
 
 /// The header row of `convergence.csv`.
 pub const CSV_HEADER: &str =
-    "size_m,seed,triangles,interfaces,dofs,peak_load_N,strength_Pa,dissipated_J,\
+    "size_m,seed,block_seed,triangles,interfaces,dofs,peak_load_N,strength_Pa,dissipated_J,\
 steps,newton_iterations,wall_s,status,final_load_N,cutbacks,external_work_J,stored_J,energy_imbalance_rel,run_dir";
 
 /// A CSV field: quoted (RFC 4180) when it holds a comma, a quote or a line break.
@@ -35,6 +35,7 @@ pub fn csv_line(row: &StudyRow) -> String {
     [
         row.size.map(|h| format!("{h:.6e}")).unwrap_or_default(),
         opt(row.seed),
+        opt(row.block_seed),
         opt(row.triangles),
         opt(row.interfaces),
         opt(row.dofs),
@@ -122,7 +123,7 @@ mod tests {
         let line = csv_line(&r);
         assert!(
             line.starts_with(
-                "1.000000e-3,2,,,,,,,,,1.000,\"failed: no mesh, sorry\",,,,,,runs/0001_x"
+                "1.000000e-3,2,,,,,,,,,,1.000,\"failed: no mesh, sorry\",,,,,,runs/0001_x"
             ),
             "{line}"
         );
