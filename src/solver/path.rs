@@ -925,12 +925,12 @@ impl<'m, 'o> Runner<'m, 'o> {
             if relaxing.is_some() {
                 // a relaxation step is no equilibrium: its damped balance needs no more accuracy than the
                 // out-of-balance that ends the relaxation
-                // (and none less than the out-of-balance that ends it: `control.relaxation_tolerance`)
-                let end = self.ctl.relaxation_end();
-                settings.tolerance = (self.ctl.tolerance * settings.loose_tolerance)
-                    .sqrt()
-                    .min(end);
-                settings.loose_tolerance = settings.loose_tolerance.min(end);
+                settings.tolerance = (self.ctl.tolerance * settings.loose_tolerance).sqrt();
+                if let Some(end) = self.ctl.relaxation_tolerance {
+                    // nor less than the out-of-balance that ends the relaxation
+                    settings.tolerance = settings.tolerance.min(end);
+                    settings.loose_tolerance = settings.loose_tolerance.min(end);
+                }
             }
             self.system.extrapolation = match &self.rescue_basis {
                 Some((du, _)) if rescue => {
@@ -1140,7 +1140,11 @@ impl<'m, 'o> Runner<'m, 'o> {
                     let equilibrium =
                         relaxing.is_none() || (relaxed && self.ctl.relaxed_equilibria);
                     if relaxing.is_some() || jump {
-                        rec.control_mode = if equilibrium { "relaxed" } else { "relaxation" };
+                        rec.control_mode = if relaxing.is_some() && equilibrium {
+                            "relaxed"
+                        } else {
+                            "relaxation"
+                        };
                     }
                     let is_peak = rec.load_n > self.peak_load && equilibrium && !jump;
                     let step_dissipation = dd;
