@@ -177,10 +177,17 @@ impl Runner<'_, '_> {
             self.relax.in_a_row = 0;
         }
         let mut rec = self.record(step, iterations, plan.size);
+        // (`control.relaxed_equilibria`: the end of a relaxation is an equilibrium to the relaxation's
+        // tolerance, as a loosely converged step is)
+        let equilibrium = !relaxing || (relaxed && self.ctl.relaxed_equilibria);
         if relaxing || jump {
-            rec.control_mode = StepControl::Relaxation;
+            rec.control_mode = if relaxing && equilibrium {
+                StepControl::Relaxed
+            } else {
+                StepControl::Relaxation
+            };
         }
-        let is_peak = rec.load_n > self.milestones.peak_load && !relaxing && !jump;
+        let is_peak = rec.load_n > self.milestones.peak_load && equilibrium && !jump;
         self.emit(rec, is_peak)?;
         if relaxing && !relaxed {
             return Ok(self

@@ -199,6 +199,8 @@ pub enum StepControl {
     Mode(Mode),
     /// A relaxation step ([`RELAX_AFTER_ATTEMPTS`]) or a jump taken as one ([`JUMP_INCREMENT_RATIO`]).
     Relaxation,
+    /// The last step of a relaxation, counted as an equilibrium (`control.relaxed_equilibria`).
+    Relaxed,
 }
 
 impl StepControl {
@@ -207,6 +209,7 @@ impl StepControl {
         match self {
             StepControl::Mode(m) => m.name(),
             StepControl::Relaxation => "relaxation",
+            StepControl::Relaxed => "relaxed",
         }
     }
 }

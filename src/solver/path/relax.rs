@@ -181,7 +181,7 @@ impl Runner<'_, '_> {
         let settings = self.newton_settings(self.switching.mode);
         let scale = (self.state.lambda.abs() * self.controls.f_ref_norm).max(settings.force_floor);
         let out = norm(&force) / scale.max(f64::MIN_POSITIVE);
-        if out <= self.ctl.loose_tolerance {
+        if out <= self.ctl.relaxation_end() {
             let moved = (self.state.lambda - lambda).abs() > 1e-9 * lambda.abs()
                 || self.ledger.dissipated - dissipated > 1e-9 * dissipated.abs();
             self.relax.in_a_row = if moved { 0 } else { self.relax.in_a_row + 1 };
@@ -217,7 +217,7 @@ impl Runner<'_, '_> {
                 best: p.best,
                 best_step: p.best_step,
                 load: self.last_load(),
-                loose_tolerance: self.ctl.loose_tolerance,
+                loose_tolerance: self.ctl.relaxation_end(),
             });
         }
         (relax.steps >= RELAX_MAX_STEPS).then(|| StopReason::RelaxationTooLong {

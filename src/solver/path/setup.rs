@@ -96,7 +96,8 @@ impl<'m, 'o> Runner<'m, 'o> {
             )));
         }
         let (controls, mode) = controls(model, ctl, f_ref_norm)?;
-        let system = System::new(model)?;
+        let mut system = System::new(model)?;
+        system.release_held = ctl.release_held;
         let switching = Switching {
             mode,
             auto: ctl.mode == ControlMode::Auto,

@@ -46,6 +46,11 @@ impl Runner<'_, '_> {
                 // a relaxation step is no equilibrium: its damped balance needs no more accuracy than the
                 // out-of-balance that ends the relaxation
                 settings.tolerance = (self.ctl.tolerance * settings.loose_tolerance).sqrt();
+                if let Some(end) = self.ctl.relaxation_tolerance {
+                    // nor less than the out-of-balance that ends the relaxation
+                    settings.tolerance = settings.tolerance.min(end);
+                    settings.loose_tolerance = settings.loose_tolerance.min(end);
+                }
             }
             settings.capture = self.observer.linear_system_step() == Some(step);
             let kind = plan.kind(&start.a);
