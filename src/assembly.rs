@@ -563,8 +563,11 @@ mod tests {
     /// shears its interfaces far enough that points are elastic, softening, cracked and in contact.
     fn disc_and_points() -> (Model, Vec<f64>, Vec<[PointResult; 2]>) {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/brazilian.toml");
-        let case = crate::run::load_case(&path).unwrap();
-        let model = crate::run::prepare(&case, None, None).unwrap();
+        let case = crate::case::Case::load(&path).unwrap();
+        let mesh = crate::mesh::msh::read_msh(&case.mesh_path()).unwrap();
+        let rule = crate::model::insert_rule(&case.interfaces.insert);
+        let laced = crate::mesh::insert_interfaces(&mesh, &rule).unwrap();
+        let model = crate::model::build_model(&case, laced).unwrap();
         let u: Vec<f64> = (0..2 * model.nodes())
             .map(|d| 4e-5 * ((d as f64 * 0.618_033_988_75).fract() - 0.5))
             .collect();
