@@ -143,22 +143,23 @@ fn check_csv_row(fields: &[String], row: &StudyRow) {
     };
     assert!(close(num(&fields[0]), row.size));
     assert_eq!(num(&fields[1]), row.seed.map(|v| v as f64));
-    assert_eq!(num(&fields[2]), row.triangles.map(|v| v as f64));
-    assert_eq!(num(&fields[3]), row.interfaces.map(|v| v as f64));
-    assert_eq!(num(&fields[4]), row.dofs.map(|v| v as f64));
-    assert!(close(num(&fields[5]), row.peak_load_n), "{fields:?}");
-    assert!(close(num(&fields[6]), row.strength_pa));
-    assert!(close(num(&fields[7]), row.dissipated_j));
-    assert_eq!(num(&fields[8]), row.steps.map(|v| v as f64));
-    assert_eq!(num(&fields[9]), row.newton_iterations.map(|v| v as f64));
-    assert!((num(&fields[10]).expect("wall") - row.wall_s).abs() < 1e-3);
-    assert_eq!(fields[11], row.status);
-    assert!(close(num(&fields[12]), row.final_load_n));
-    assert_eq!(num(&fields[13]), row.cutbacks.map(|v| v as f64));
-    assert!(close(num(&fields[14]), row.external_work_j));
-    assert!(close(num(&fields[15]), row.stored_j));
-    assert!(close(num(&fields[16]), row.energy_imbalance_rel));
-    assert_eq!(fields[17], row.run_dir.display().to_string());
+    assert_eq!(num(&fields[2]), row.block_seed.map(|v| v as f64));
+    assert_eq!(num(&fields[3]), row.triangles.map(|v| v as f64));
+    assert_eq!(num(&fields[4]), row.interfaces.map(|v| v as f64));
+    assert_eq!(num(&fields[5]), row.dofs.map(|v| v as f64));
+    assert!(close(num(&fields[6]), row.peak_load_n), "{fields:?}");
+    assert!(close(num(&fields[7]), row.strength_pa));
+    assert!(close(num(&fields[8]), row.dissipated_j));
+    assert_eq!(num(&fields[9]), row.steps.map(|v| v as f64));
+    assert_eq!(num(&fields[10]), row.newton_iterations.map(|v| v as f64));
+    assert!((num(&fields[11]).expect("wall") - row.wall_s).abs() < 1e-3);
+    assert_eq!(fields[12], row.status);
+    assert!(close(num(&fields[13]), row.final_load_n));
+    assert_eq!(num(&fields[14]), row.cutbacks.map(|v| v as f64));
+    assert!(close(num(&fields[15]), row.external_work_j));
+    assert!(close(num(&fields[16]), row.stored_j));
+    assert!(close(num(&fields[17]), row.energy_imbalance_rel));
+    assert_eq!(fields[18], row.run_dir.display().to_string());
 }
 
 fn decode(path: &Path) -> image::RgbImage {
@@ -295,7 +296,7 @@ fn failed_runs_are_rows_with_their_reason() {
     assert_eq!(fields.len(), 2);
     check_csv_row(&fields[0], coarse);
     check_csv_row(&fields[1], fine);
-    assert!(fields[0][5].is_empty(), "no peak load for the failed run");
+    assert!(fields[0][6].is_empty(), "no peak load for the failed run");
     assert!(ink(&decode(&out.join("convergence.png"))) > 0.01);
 
     // A case that fails at every size: every row says why, no figure (a stale one is removed).
