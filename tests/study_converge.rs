@@ -133,6 +133,14 @@ fn num(field: &str) -> Option<f64> {
     }
 }
 
+/// The position of column `name` in convergence.csv ([`CSV_HEADER`]).
+fn col(name: &str) -> usize {
+    CSV_HEADER
+        .split(',')
+        .position(|c| c == name)
+        .unwrap_or_else(|| panic!("no column {name} in {CSV_HEADER}"))
+}
+
 /// The CSV row says what the study row says.
 fn check_csv_row(fields: &[String], row: &StudyRow) {
     assert_eq!(fields.len(), CSV_HEADER.split(',').count());
@@ -141,25 +149,49 @@ fn check_csv_row(fields: &[String], row: &StudyRow) {
         (None, None) => true,
         _ => false,
     };
-    assert!(close(num(&fields[0]), row.size));
-    assert_eq!(num(&fields[1]), row.seed.map(|v| v as f64));
-    assert_eq!(num(&fields[2]), row.block_seed.map(|v| v as f64));
-    assert_eq!(num(&fields[3]), row.triangles.map(|v| v as f64));
-    assert_eq!(num(&fields[4]), row.interfaces.map(|v| v as f64));
-    assert_eq!(num(&fields[5]), row.dofs.map(|v| v as f64));
-    assert!(close(num(&fields[6]), row.peak_load_n), "{fields:?}");
-    assert!(close(num(&fields[7]), row.strength_pa));
-    assert!(close(num(&fields[8]), row.dissipated_j));
-    assert_eq!(num(&fields[9]), row.steps.map(|v| v as f64));
-    assert_eq!(num(&fields[10]), row.newton_iterations.map(|v| v as f64));
-    assert!((num(&fields[11]).expect("wall") - row.wall_s).abs() < 1e-3);
-    assert_eq!(fields[12], row.status);
-    assert!(close(num(&fields[13]), row.final_load_n));
-    assert_eq!(num(&fields[14]), row.cutbacks.map(|v| v as f64));
-    assert!(close(num(&fields[15]), row.external_work_j));
-    assert!(close(num(&fields[16]), row.stored_j));
-    assert!(close(num(&fields[17]), row.energy_imbalance_rel));
-    assert_eq!(fields[18], row.run_dir.display().to_string());
+    assert!(close(num(&fields[col("size_m")]), row.size));
+    assert_eq!(num(&fields[col("seed")]), row.seed.map(|v| v as f64));
+    assert_eq!(
+        num(&fields[col("block_seed")]),
+        row.block_seed.map(|v| v as f64)
+    );
+    assert_eq!(
+        num(&fields[col("triangles")]),
+        row.triangles.map(|v| v as f64)
+    );
+    assert_eq!(
+        num(&fields[col("interfaces")]),
+        row.interfaces.map(|v| v as f64)
+    );
+    assert_eq!(num(&fields[col("dofs")]), row.dofs.map(|v| v as f64));
+    assert!(
+        close(num(&fields[col("peak_load_N")]), row.peak_load_n),
+        "{fields:?}"
+    );
+    assert!(close(num(&fields[col("strength_Pa")]), row.strength_pa));
+    assert!(close(num(&fields[col("dissipated_J")]), row.dissipated_j));
+    assert_eq!(num(&fields[col("steps")]), row.steps.map(|v| v as f64));
+    assert_eq!(
+        num(&fields[col("newton_iterations")]),
+        row.newton_iterations.map(|v| v as f64)
+    );
+    assert!((num(&fields[col("wall_s")]).expect("wall") - row.wall_s).abs() < 1e-3);
+    assert_eq!(fields[col("status")], row.status);
+    assert!(close(num(&fields[col("final_load_N")]), row.final_load_n));
+    assert_eq!(
+        num(&fields[col("cutbacks")]),
+        row.cutbacks.map(|v| v as f64)
+    );
+    assert!(close(
+        num(&fields[col("external_work_J")]),
+        row.external_work_j
+    ));
+    assert!(close(num(&fields[col("stored_J")]), row.stored_j));
+    assert!(close(
+        num(&fields[col("energy_imbalance_rel")]),
+        row.energy_imbalance_rel
+    ));
+    assert_eq!(fields[col("run_dir")], row.run_dir.display().to_string());
 }
 
 fn decode(path: &Path) -> image::RgbImage {
@@ -296,7 +328,10 @@ fn failed_runs_are_rows_with_their_reason() {
     assert_eq!(fields.len(), 2);
     check_csv_row(&fields[0], coarse);
     check_csv_row(&fields[1], fine);
-    assert!(fields[0][6].is_empty(), "no peak load for the failed run");
+    assert!(
+        fields[0][col("peak_load_N")].is_empty(),
+        "no peak load for the failed run"
+    );
     assert!(ink(&decode(&out.join("convergence.png"))) > 0.01);
 
     // A case that fails at every size: every row says why, no figure (a stale one is removed).

@@ -136,7 +136,7 @@ pub enum StopReason {
         best: f64,
         best_step: usize,
         load: f64,
-        loose_tolerance: f64,
+        relaxation_end: f64,
     },
     /// `steps` relaxation steps from step `from` found no equilibrium ([`super::RELAX_MAX_STEPS`]).
     RelaxationTooLong {
@@ -234,14 +234,14 @@ impl fmt::Display for StopReason {
                 best,
                 best_step,
                 load,
-                loose_tolerance,
+                relaxation_end,
             } => write!(
                 f,
                 "the relaxation from step {from} found no equilibrium: its \
                  out-of-balance force has not fallen below its smallest value \
                  ({best:.3e} of the load, relaxation step {best_step}) in the last \
                  {window} relaxation steps (load {load:.6e} N; an \
-                 equilibrium ends a relaxation at {loose_tolerance:.0e})"
+                 equilibrium ends a relaxation at {relaxation_end:.0e})"
             ),
             StopReason::RelaxationTooLong { steps, from, load } => write!(
                 f,
@@ -347,7 +347,7 @@ mod tests {
                     best: 2e-3,
                     best_step: 17,
                     load: 1.0,
-                    loose_tolerance: 1e-4,
+                    relaxation_end: 1e-4,
                 }),
                 "stopped: the relaxation from step 40 found no equilibrium: its out-of-balance force \
                  has not fallen below its smallest value (2.000e-3 of the load, relaxation step 17) in \

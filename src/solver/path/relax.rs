@@ -217,7 +217,7 @@ impl Runner<'_, '_> {
                 best: p.best,
                 best_step: p.best_step,
                 load: self.last_load(),
-                loose_tolerance: self.ctl.relaxation_end(),
+                relaxation_end: self.ctl.relaxation_end(),
             });
         }
         (relax.steps >= RELAX_MAX_STEPS).then(|| StopReason::RelaxationTooLong {
