@@ -26,6 +26,7 @@
 //! Unknowns and equations keep the pattern's numbering outside this module; inside, everything is in the
 //! fill-reducing order `new = perm_inv[old]`.
 
+use super::ordering::{faer_ordering, Order};
 use super::{Pattern, SolveError};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::lu::partial_pivoting::factor::{lu_in_place, lu_in_place_scratch};
@@ -34,7 +35,7 @@ use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_unit_lower_triangular_in_place,
 };
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholeskyRaw, SymmetricOrdering,
+    factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholeskyRaw,
 };
 use faer::sparse::linalg::{SupernodalThreshold, SymbolicSupernodalParams};
 use faer::{Accum, MatMut, MatRef, Par, Side};
@@ -144,10 +145,16 @@ impl FrontalLu {
     /// Symbolic analysis of a pattern that is symmetric, `transpose[k]` being the position of entry
     /// `(c, r)` for the entry `(r, c)` at position `k`. The work is split into as many lanes as rayon has
     /// threads (at the time of the call) where that pays; the factor is the same to the bit in any case.
-    pub fn new(pattern: &Pattern, transpose: &[u32]) -> Result<Self, SolveError> {
+    /// `order`: the fill-reducing ordering (`None`: AMD).
+    pub fn new(
+        pattern: &Pattern,
+        transpose: &[u32],
+        order: Option<&Order>,
+    ) -> Result<Self, SolveError> {
         Self::with_options(
             pattern,
             transpose,
+            order,
             SymbolicSupernodalParams::default(),
             rayon::current_num_threads(),
             PARALLEL_ELIMINATION_MIN_FLOPS,
@@ -160,6 +167,7 @@ impl FrontalLu {
     fn with_options(
         pattern: &Pattern,
         transpose: &[u32],
+        order: Option<&Order>,
         supernodal_params: SymbolicSupernodalParams<'_>,
         max_lanes: usize,
         min_parallel_flops: f64,
@@ -170,7 +178,7 @@ impl FrontalLu {
                 "the multifrontal LU needs a symmetric pattern".into(),
             ));
         }
-        let sn = supernodes(pattern, supernodal_params)?;
+        let sn = supernodes(pattern, order, supernodal_params)?;
         let ns = sn.len();
 
         let mut super_of = vec![0u32; n];
@@ -715,6 +723,7 @@ impl Supernodes {
 /// faer's symbolic Cholesky analysis of `pattern` as [`Supernodes`].
 fn supernodes(
     pattern: &Pattern,
+    order: Option<&Order>,
     supernodal_params: SymbolicSupernodalParams<'_>,
 ) -> Result<Supernodes, SolveError> {
     let n = pattern.n;
@@ -726,7 +735,7 @@ fn supernodes(
     let symbolic = factorize_symbolic_cholesky(
         pattern.symbolic(),
         Side::Lower,
-        SymmetricOrdering::Amd,
+        faer_ordering(order),
         params,
     )
     .map_err(|e| SolveError::Symbolic(format!("{e:?}")))?;
@@ -1343,7 +1352,7 @@ mod tests {
     #[test]
     fn solves_an_unsymmetric_matrix_and_agrees_with_faer_lu() {
         let (p, v, t) = grid(14, 1.0);
-        let mut f = FrontalLu::new(&p, &t).unwrap();
+        let mut f = FrontalLu::new(&p, &t, None).unwrap();
         f.factorize(&v).unwrap();
         let b = rhs(p.n, 3);
         let mut x = b.clone();
@@ -1386,7 +1395,7 @@ mod tests {
         // of each node would divide by zero; the node's two unknowns share a supernode, so the swap is
         // inside the block.
         let (p, v, t) = grid(10, 0.0);
-        let mut f = FrontalLu::new(&p, &t).unwrap();
+        let mut f = FrontalLu::new(&p, &t, None).unwrap();
         f.factorize(&v).unwrap();
         let swapped = (0..f.plan.begin.len()).any(|s| {
             let k = (f.plan.end[s] - f.plan.begin[s]) as usize;
@@ -1531,7 +1540,7 @@ mod tests {
         }
         let t = transpose_positions(&p);
         let unrelaxed = SymbolicSupernodalParams { relax: None };
-        let f = FrontalLu::with_options(&p, &t, unrelaxed, 1, f64::INFINITY).unwrap();
+        let f = FrontalLu::with_options(&p, &t, None, unrelaxed, 1, f64::INFINITY).unwrap();
         (p, v, f)
     }
 
@@ -1592,7 +1601,7 @@ mod tests {
         let p = Pattern::from_entries(n, (0..n as u32).map(|i| (i, i)).collect()).unwrap();
         let v: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
         let t: Vec<u32> = (0..n as u32).collect();
-        let mut f = FrontalLu::new(&p, &t).unwrap();
+        let mut f = FrontalLu::new(&p, &t, None).unwrap();
         assert_eq!(f.plan.begin.len(), n);
         f.factorize(&v).unwrap();
         let mut x = vec![1.0; n];
@@ -1605,7 +1614,7 @@ mod tests {
     /// The multifrontal LU of `grid(m, 1.0)` with at most `lanes` lanes, split at any amount of work.
     fn grid_in_lanes(m: usize, lanes: usize) -> (Pattern, Vec<f64>, FrontalLu) {
         let (p, v, t) = grid(m, 1.0);
-        let f = FrontalLu::with_options(&p, &t, Default::default(), lanes, 0.0).unwrap();
+        let f = FrontalLu::with_options(&p, &t, None, Default::default(), lanes, 0.0).unwrap();
         (p, v, f)
     }
 
@@ -1721,7 +1730,7 @@ mod tests {
         let (p, v, mut serial) = grid_with_weak_corners(m, 0.0);
         let t = transpose_positions(&p);
         let unrelaxed = SymbolicSupernodalParams { relax: None };
-        let mut split = FrontalLu::with_options(&p, &t, unrelaxed, 2, 0.0).unwrap();
+        let mut split = FrontalLu::with_options(&p, &t, None, unrelaxed, 2, 0.0).unwrap();
         assert_eq!(split.lanes(), 3);
         let corners = [0, m - 1, m * (m - 1), m * m - 1];
         for f in [&mut serial, &mut split] {

@@ -4,10 +4,10 @@
 //! The matrix is square, stored in compressed sparse columns with `u32` indices; its pattern is symmetric
 //! (element blocks are square), its values may not be (the cohesive tangent is unsymmetric after
 //! softening). Three factorisations are used, behind one API:
-//! - faer's **Cholesky** `LLᵀ` (supernodal, AMD ordering of the symmetric pattern) when the values are symmetric
+//! - faer's **Cholesky** `LLᵀ` (supernodal, on the fill-reducing ordering of the symmetric pattern) when the values are symmetric
 //!   (to `1e-12 √(a_ii a_jj)` per entry) and positive definite: every elastic tangent and every tangent of a
 //!   cohesive model before softening. Its fill is that of `A`, not of `AᵀA`.
-//! - **LU** otherwise: first the multifrontal LU of [`frontal`] on the same symmetric structure (AMD
+//! - **LU** otherwise: first the multifrontal LU of [`frontal`] on the same symmetric structure (same
 //!   ordering, the Cholesky factor's supernodes; rows swapped only within a supernode), several times
 //!   cheaper than faer's LU on these matrices (docs/benchmark.md). When that meets a zero pivot inside a
 //!   supernode, or a solution's backward error stays above [`BACKWARD_ERROR_LIMIT`] after refinement
@@ -17,6 +17,9 @@
 //!   (the tangent of a softening model rarely returns to definiteness). Each analysis is done on the first
 //!   matrix that needs it and kept.
 //!
+//! The fill-reducing ordering ([`ordering`]) is AMD below [`ordering::NESTED_DISSECTION_MIN_EQUATIONS`]
+//! equations and METIS's nested dissection above.
+//!
 //! [`Method::Lu`] forces faer's LU (the reference, and for measurements). Right-hand sides are
 //! column-major blocks, solved in place. faer's factorisations: systems below
 //! [`PARALLEL_FACTORISATION_MIN_EQUATIONS`] are factorised and solved on one thread, larger ones on rayon's
@@ -25,12 +28,12 @@
 //! ([`frontal::PARALLEL_ELIMINATION_MIN_FLOPS`]); its factor is the same to the bit either way.
 
 pub mod frontal;
+pub mod ordering;
+use ordering::{Order, Ordering};
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
-use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymmetricOrdering,
-};
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky};
 use faer::sparse::linalg::lu::{factorize_symbolic_lu, NumericLu, SymbolicLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{MatMut, Par, Side};
@@ -211,6 +214,8 @@ pub struct LuSolver {
     last_values: Vec<f64>,
     reused: usize,
     par: Par,
+    /// The fill-reducing ordering of the Cholesky and multifrontal analyses (`None`: AMD).
+    order: Option<Order>,
 }
 
 /// Relative asymmetry `|a_ij − a_ji| ≤ SYMMETRY_TOLERANCE √(|a_ii a_jj|)` accepted as symmetric (round-off of
@@ -240,6 +245,17 @@ impl LuSolver {
     /// Symbolic analysis for the given method: the Cholesky analysis for `Auto` on a symmetric pattern, the
     /// LU analysis for `Lu` (or an unsymmetric pattern).
     pub fn with_method(pattern: Pattern, method: Method) -> Result<Self, SolveError> {
+        let ordering = Ordering::for_size(pattern.n);
+        Self::with_ordering(pattern, method, ordering)
+    }
+
+    /// [`Self::with_method`] with the fill-reducing ordering of the Cholesky and multifrontal analyses
+    /// given (faer's LU keeps its COLAMD).
+    pub fn with_ordering(
+        pattern: Pattern,
+        method: Method,
+        ordering: Ordering,
+    ) -> Result<Self, SolveError> {
         let n = pattern.n;
         let mut diagonal = vec![u32::MAX; n];
         for c in 0..n {
@@ -271,7 +287,9 @@ impl LuSolver {
         } else {
             Par::Seq
         };
+        let order = Order::of(&pattern, ordering)?;
         let mut solver = LuSolver {
+            order,
             pattern,
             method,
             transpose,
@@ -301,7 +319,7 @@ impl LuSolver {
         let symbolic = factorize_symbolic_cholesky(
             self.pattern.symbolic(),
             Side::Lower,
-            SymmetricOrdering::Amd,
+            ordering::faer_ordering(self.order.as_ref()),
             Default::default(),
         )
         .map_err(|e| SolveError::Symbolic(format!("{e:?}")))?;
@@ -470,7 +488,7 @@ impl LuSolver {
         if self.method == Method::Auto && !self.transpose.is_empty() {
             if self.frontal.is_none() && !self.frontal_unavailable {
                 // An analysis that fails (out of memory, an unexpected structure) leaves faer's LU.
-                match FrontalLu::new(&self.pattern, &self.transpose) {
+                match FrontalLu::new(&self.pattern, &self.transpose, self.order.as_ref()) {
                     Ok(f) => self.frontal = Some(f),
                     Err(_) => self.frontal_unavailable = true,
                 }
@@ -814,6 +832,52 @@ mod tests {
         assert!(diff < 1e-12 * scale, "Cholesky and LU differ by {diff}");
         let s = LuSolver::new(p).unwrap();
         assert!(s.cholesky_factor_entries().is_some_and(|e| e >= n));
+    }
+
+    #[test]
+    fn nested_dissection_solves_as_amd_does_with_less_fill_on_a_grid() {
+        let (p, v) = symmetric(60, 0.0);
+        let n = p.n;
+        // the same values made unsymmetric (above-diagonal entries 1 % larger): the multifrontal LU
+        let mut u = v.clone();
+        for c in 0..n {
+            for k in p.col_ptr[c] as usize..p.col_ptr[c + 1] as usize {
+                if (p.row_idx[k] as usize) < c {
+                    u[k] *= 1.01;
+                }
+            }
+        }
+        let b: Vec<f64> = (0..2 * n).map(|i| ((i * 11) % 17) as f64 - 8.0).collect();
+        let mut entries = Vec::new();
+        for ordering in [Ordering::Amd, Ordering::NestedDissection] {
+            let mut s = LuSolver::with_ordering(p.clone(), Method::Auto, ordering).unwrap();
+            entries.push(s.cholesky_factor_entries().unwrap());
+            for (values, kind) in [
+                (&v, Factorisation::Cholesky),
+                (&u, Factorisation::FrontalLu),
+            ] {
+                s.factorize(values).unwrap();
+                assert_eq!(s.factorisation(), Some(kind), "{ordering:?}");
+                let mut x = b.clone();
+                s.solve_in_place(&mut x, 2).unwrap();
+                for k in 0..2 {
+                    let cols = k * n..(k + 1) * n;
+                    let r = residual(&p, values, &x[cols.clone()], &b[cols]);
+                    assert!(r < 1e-13, "{ordering:?} {kind:?}: residual {r}");
+                }
+            }
+        }
+        assert!(
+            entries[1] < entries[0],
+            "nested dissection {} factor entries, AMD {}",
+            entries[1],
+            entries[0]
+        );
+        assert_eq!(Ordering::for_size(1000), Ordering::Amd);
+        assert_eq!(
+            Ordering::for_size(ordering::NESTED_DISSECTION_MIN_EQUATIONS),
+            Ordering::NestedDissection
+        );
     }
 
     #[test]
