@@ -386,14 +386,7 @@ fn record_outcome(
     summary.held_elastic_points = outcome.held_points;
     summary.relaxation_steps = outcome.relaxation_steps.clone();
     summary.accuracy_unresolved_steps = outcome.accuracy_unresolved_steps.clone();
-    summary.nonzeros = writer.nonzeros;
-    summary.factorisations = writer.factorisations;
-    summary.lu_fallbacks = writer.lu_fallbacks;
-    summary.lu_refinements = writer.lu_refinements;
-    summary.frozen_secant_points = writer.frozen_secant_points;
-    summary.held_released_points = writer.held_released_points;
-    summary.assembly_s = writer.assembly_s;
-    summary.factorisation_s = writer.factorisation_s;
+    summary.solver = writer.stats.clone();
     summary.peak_load_N = peak.load_n;
     summary.peak_step = outcome.peak_step;
     summary.cracked_tension_at_peak = outcome.counts_at_peak.0;

@@ -182,6 +182,17 @@ fn meaningless_values_are_refused() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("control.relaxation_tolerance"), "{e}");
+    // chord corrections: a contraction in [0, 1)
+    for bad in ["-0.1", "1.0", "nan"] {
+        let e = Case::parse(
+            &control(&format!("chord_contraction = {bad}")),
+            Path::new("c.toml"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("control.chord_contraction"), "{bad}: {e}");
+    }
+    Case::parse(&control("chord_contraction = 0.5"), Path::new("c.toml")).unwrap();
     Case::parse(
         &control("relaxed_equilibria = true\nrelaxation = true\nrelease_held = true\nrelaxation_tolerance = 1e-6"),
         Path::new("c.toml"),

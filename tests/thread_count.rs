@@ -41,7 +41,7 @@ fn run_on(threads: usize) -> (Vec<u8>, String, usize) {
     (
         csv,
         result.summary.status.clone(),
-        result.summary.factorisations,
+        result.summary.solver.factorisations,
     )
 }
 

@@ -521,6 +521,11 @@ pub struct ControlSpec {
     /// default `loose_tolerance`.
     #[serde(default)]
     pub relaxation_tolerance: Option<f64>,
+    /// Chord corrections (`solver::chord`): a Newton correction reuses the last factorisation when the
+    /// previous one, a full step, cut the merit `rel + |g|/scale(g)` to at most this fraction; 0 (the
+    /// default) factorises at every correction. In [0, 1).
+    #[serde(default)]
+    pub chord_contraction: f64,
 }
 
 impl ControlSpec {
@@ -576,6 +581,7 @@ impl Default for ControlSpec {
             relaxed_equilibria: false,
             release_held: false,
             relaxation_tolerance: None,
+            chord_contraction: 0.0,
         }
     }
 }
@@ -1052,6 +1058,15 @@ impl Case {
                     ),
                 ));
             }
+        }
+        if !(c.chord_contraction >= 0.0 && c.chord_contraction < 1.0) {
+            return Err(self.invalid(
+                "control.chord_contraction",
+                format!(
+                    "must lie in [0, 1) (0: a factorisation at every correction), got {}",
+                    c.chord_contraction
+                ),
+            ));
         }
         if c.relaxed_equilibria && !c.relaxation {
             return Err(self.invalid(

@@ -12,7 +12,7 @@ pub fn final_report(s: &Summary, out_dir: &Path) -> String {
     let _ = writeln!(
         t,
         "  mesh        {} triangles, {} interfaces, {} equations, {} nonzeros",
-        s.triangles, s.interfaces, s.dofs, s.nonzeros
+        s.triangles, s.interfaces, s.dofs, s.solver.nonzeros
     );
     let _ = writeln!(
         t,
@@ -122,8 +122,8 @@ pub fn final_report(s: &Summary, out_dir: &Path) -> String {
         t,
         "  time        {:.2} s wall ({:.2} s assembly + law, {:.2} s factorisation); output in {}",
         s.wall_s,
-        s.assembly_s,
-        s.factorisation_s,
+        s.solver.assembly_s,
+        s.solver.factorisation_s,
         out_dir.display()
     );
     for w in &s.warnings {

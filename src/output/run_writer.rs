@@ -25,6 +25,7 @@ use crate::output::vtu::{
     VtuGrid,
 };
 use crate::solver::path::{Observer, PathOutcome, StepRecord, StepView};
+use crate::solver::stats::SolverStats;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::HashMap;
 use std::io;
@@ -78,14 +79,7 @@ pub struct RunWriter<'m> {
     pvd_due: Checkpoints,
     csv_due: Checkpoints,
     /// Solver statistics copied at every step.
-    pub nonzeros: usize,
-    pub factorisations: usize,
-    pub lu_fallbacks: usize,
-    pub lu_refinements: usize,
-    pub frozen_secant_points: usize,
-    pub held_released_points: usize,
-    pub assembly_s: f64,
-    pub factorisation_s: f64,
+    pub stats: SolverStats,
 }
 
 impl<'m> RunWriter<'m> {
@@ -147,14 +141,7 @@ impl<'m> RunWriter<'m> {
             pvd: PvdWriter::new(&out_dir.join("result.pvd")),
             pvd_due: Checkpoints::new(1),
             csv_due: Checkpoints::new(10),
-            nonzeros: 0,
-            factorisations: 0,
-            lu_fallbacks: 0,
-            lu_refinements: 0,
-            frozen_secant_points: 0,
-            held_released_points: 0,
-            assembly_s: 0.0,
-            factorisation_s: 0.0,
+            stats: SolverStats::default(),
         })
     }
 
@@ -514,14 +501,7 @@ impl<'m> RunWriter<'m> {
 impl Observer for RunWriter<'_> {
     fn step(&mut self, view: &StepView<'_>) -> io::Result<()> {
         let rec = view.record;
-        self.nonzeros = view.system.assembler.nnz();
-        self.factorisations = view.system.factorisations;
-        self.lu_fallbacks = view.system.lu.frontal_refusals();
-        self.lu_refinements = view.system.lu.refinements();
-        self.frozen_secant_points = view.system.frozen_secants;
-        self.held_released_points = view.system.points_released;
-        self.assembly_s = view.system.time_assembly;
-        self.factorisation_s = view.system.time_factor;
+        self.stats = view.system.stats();
         self.records.push(rec.clone());
         if !self.quiet && self.progress.is_hidden() && rec.step % 25 == 0 {
             eprintln!(

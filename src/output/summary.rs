@@ -6,6 +6,7 @@
 use crate::cracks::{DiscCracks, MainCrack};
 use crate::output::atomic::write_atomic;
 use crate::solver::path::FirstCrack;
+use crate::solver::stats::SolverStats;
 use serde::Serialize;
 use std::path::Path;
 
@@ -21,15 +22,11 @@ pub struct Summary {
     pub interfaces: usize,
     pub nodes: usize,
     pub dofs: usize,
-    pub nonzeros: usize,
     pub steps: usize,
     pub newton_iterations: usize,
-    pub factorisations: usize,
-    /// Tangents the multifrontal LU refused (a weak pivot inside a supernode) and faer's LU factorised
-    /// (`linsolve::frontal`).
-    pub lu_fallbacks: usize,
-    /// Iterative refinement steps on multifrontal LU solutions (a backward error above 1e-14).
-    pub lu_refinements: usize,
+    /// The solver's counters and times (`solver::stats`), as fields of this object.
+    #[serde(flatten)]
+    pub solver: SolverStats,
     pub cutbacks: usize,
     /// Converged steps rejected by the energy-accuracy test and retried smaller.
     pub accuracy_rejections: usize,
@@ -39,12 +36,6 @@ pub struct Summary {
     /// and those point-steps summed (`solver::newton::HOLD_AFTER_FLIPS`).
     pub held_elastic_steps: usize,
     pub held_elastic_points: usize,
-    /// Point-steps (failed attempts included) in which a fully damaged point kept its secant tangent after flipping between pieces of
-    /// its law (`solver::newton::FREEZE_SECANT_AFTER_FLIPS`).
-    pub frozen_secant_points: usize,
-    /// Held points released because they overshot their strength surface at convergence
-    /// (`control.release_held`, `solver::held`), over the run, failed attempts included.
-    pub held_released_points: usize,
     /// Relaxation steps (`control.relaxation`; damped steps at a held control value, not equilibria), in
     /// order, and the energy their damping absorbed (J): dissipated in the snaps they pass.
     pub relaxation_steps: Vec<usize>,
@@ -63,9 +54,6 @@ pub struct Summary {
     /// Largest |imbalance| over all steps.
     pub energy_imbalance_max_rel: f64,
     pub wall_s: f64,
-    /// Time in law updates and assembly, and in factorisation and solves (s).
-    pub assembly_s: f64,
-    pub factorisation_s: f64,
     pub peak_memory_bytes: Option<u64>,
     /// `k_n h / E` range of the interfaces (the α of `stiffness = { alpha }`, docs/cohesive_law.md).
     pub interface_alpha_min: Option<f64>,

@@ -5,6 +5,7 @@
 //! columns `[f̂ | r]`, then by block elimination `δλ = −(g + h·d_r)/(w + h·d_f)`, `δa = d_r + δλ d_f`.
 //! Converged when `‖r‖ ≤ tol · max(‖λ f̂ + f_c‖, F_floor)` and `|g| ≤ tol · scale(g)`.
 
+use super::chord::Chord;
 use super::control::{Constraint, Linearised};
 use super::held::release_overshooting;
 use crate::assembly::{Assembler, AssemblyError, Energies, PointResult, PointRule};
@@ -73,6 +74,9 @@ pub struct NewtonSettings {
     pub hold_flipping_points: bool,
     /// Keep a copy of the first linear system solved (iteration 0) in [`System::captured`].
     pub capture: bool,
+    /// Largest merit ratio of a correction after which the next one reuses the factorisation
+    /// ([`Chord`]); 0: every correction factorises.
+    pub chord_contraction: f64,
 }
 
 /// One bordered solve `K [d_f | d_r] = [f̂ | r]` of Newton's method, as the solver saw it: `K` in compressed
@@ -99,6 +103,8 @@ pub struct Converged {
     pub loose: bool,
     /// Points held elastic in the step ([`HOLD_AFTER_FLIPS`]).
     pub held: usize,
+    /// Of the `iterations`, the corrections that reused a factorisation ([`Chord`]).
+    pub chords: usize,
 }
 
 /// The assembled system and its workspaces, reused by every iteration of every step.
@@ -118,6 +124,11 @@ pub struct System<'m> {
     pub time_assembly: f64,
     pub time_factor: f64,
     pub factorisations: usize,
+    /// Corrections that reused the last factorisation ([`Chord`]), over the run and in this attempt.
+    pub chord_solves: usize,
+    attempt_chords: usize,
+    /// `d_f = K⁻¹ f̂` of the last factorisation, for the chord corrections that reuse it.
+    df_last: Vec<f64>,
     /// Points held elastic in the current step, and how often each switched regime in it.
     held: Vec<[bool; 2]>,
     n_held: usize,
@@ -203,6 +214,9 @@ impl<'m> System<'m> {
             time_assembly: 0.0,
             time_factor: 0.0,
             factorisations: 0,
+            chord_solves: 0,
+            attempt_chords: 0,
+            df_last: Vec::new(),
             held: vec![[false; 2]; model.mesh.interfaces.len()],
             n_held: 0,
             released: vec![[false; 2]; model.mesh.interfaces.len()],
@@ -327,6 +341,8 @@ impl<'m> System<'m> {
         self.rhs[n..].copy_from_slice(&self.residual);
         let rhs = capture.then(|| self.rhs.clone());
         self.lu.solve_in_place(&mut self.rhs, 2)?;
+        self.df_last.clear();
+        self.df_last.extend_from_slice(&self.rhs[..n]);
         self.time_factor += t0.elapsed().as_secs_f64();
         if let Some(rhs) = rhs {
             let pattern = &self.assembler.pattern;
@@ -339,6 +355,21 @@ impl<'m> System<'m> {
                 solution: self.rhs.clone(),
             });
         }
+        let (df, dr) = self.rhs.split_at(n);
+        Ok((df, dr))
+    }
+
+    /// A chord solve: `d_r = K⁻¹ r` with the last factorisation (not of the current tangent), and that
+    /// factorisation's `d_f`; returns `(d_f, d_r)`.
+    fn solve_chord(&mut self) -> Result<(&[f64], &[f64]), NewtonFailure> {
+        let t0 = std::time::Instant::now();
+        let n = self.model.dofs.n_eq;
+        self.rhs[..n].copy_from_slice(&self.df_last);
+        self.rhs[n..].copy_from_slice(&self.residual);
+        self.lu.solve_in_place(&mut self.rhs[n..], 1)?;
+        self.chord_solves += 1;
+        self.attempt_chords += 1;
+        self.time_factor += t0.elapsed().as_secs_f64();
         let (df, dr) = self.rhs.split_at(n);
         Ok((df, dr))
     }
@@ -506,6 +537,7 @@ impl<'m> System<'m> {
         let mut history: Vec<f64> = Vec::new();
         let mut delta_a = vec![0.0; n];
         let mut previous_points: Option<Vec<[PointResult; 2]>> = None;
+        let mut chord = Chord::new(settings.chord_contraction);
         for it in 0..=settings.max_iterations {
             if debug_points() && it >= 3 {
                 if let Some(prev) = &previous_points {
@@ -564,13 +596,19 @@ impl<'m> System<'m> {
             if lin.h.is_none() {
                 lin.h = constraint.gradient(self.model, committed, &state.points);
             }
-            let dl = self.correction(&lin, settings.capture && it == 0, &mut delta_a)?;
+            let dl = self.correction(
+                &lin,
+                settings.capture && it == 0,
+                it > 0 && chord.reuse(),
+                &mut delta_a,
+            )?;
             // Backtracking along (δa, δλ).
             let base = state.clone();
             let m0 = merit(rel, &lin);
             let mut best: Option<(f64, f64)> = None; // (merit, alpha)
             let mut alpha = 1.0;
             let mut accepted = false;
+            let mut full = false;
             for ls in 0..5 {
                 for e in 0..n {
                     state.a[e] = base.a[e] + alpha * delta_a[e];
@@ -591,6 +629,7 @@ impl<'m> System<'m> {
                             rel = r;
                             lin = l;
                             accepted = true;
+                            full = ls == 0;
                             break;
                         }
                         if best.is_none_or(|b| m < b.0) {
@@ -622,9 +661,11 @@ impl<'m> System<'m> {
                 lin = l;
             }
             self.freeze_flipping_secants(committed, &state.points, &base.points);
+            chord.record(m0, merit(rel, &lin), full);
             if settings.hold_flipping_points
                 && self.hold_flipping_points(&state.points, &base.points)
             {
+                chord.record(m0, f64::NAN, false);
                 // the residual changes with the held points: measure it again
                 let (r, l) =
                     self.measure(committed, start, state, constraint, settings, None, kind)?;
@@ -713,18 +754,25 @@ impl System<'_> {
         self.piece_flips.iter_mut().for_each(|f| *f = [0; 2]);
         self.frozen.iter_mut().for_each(|f| *f = [None; 2]);
         self.n_held = 0;
+        self.attempt_chords = 0;
         self.released.iter_mut().for_each(|r| *r = [false; 2]);
     }
 
-    /// One bordered Newton correction: solves `[f̂ | r]` (`capture`: handed to the observer), eliminates
+    /// One bordered Newton correction: solves `[f̂ | r]` (`capture`: handed to the observer; `reuse`: with
+    /// the last factorisation, [`Chord`]), eliminates
     /// the constraint row `lin` and writes `δa = d_r + δλ d_f` into `delta_a`; returns `δλ`.
     fn correction(
         &mut self,
         lin: &Linearised,
         capture: bool,
+        reuse: bool,
         delta_a: &mut [f64],
     ) -> Result<f64, NewtonFailure> {
-        let (df, dr) = self.solve_bordered(capture)?;
+        let (df, dr) = if reuse && !capture {
+            self.solve_chord()?
+        } else {
+            self.solve_bordered(capture)?
+        };
         let (hdr, hdf) = match &lin.h {
             Some(h) => (dot(h, dr), dot(h, df)),
             None => (0.0, 0.0),
@@ -806,6 +854,7 @@ impl System<'_> {
             iterations,
             loose,
             held: self.n_held,
+            chords: self.attempt_chords,
         })
     }
 }

@@ -393,6 +393,8 @@ pub fn run_stepped(text: &str, mesh: &Mesh, loading: &Loading) -> FeRun {
         loose_tolerance: ctl.tolerance,
         hold_flipping_points: false,
         capture: false,
+        // the verification driver solves every correction with its own tangent
+        chord_contraction: 0.0,
     };
     if model.constant_load.iter().any(|v| *v != 0.0) {
         let start = state.clone();

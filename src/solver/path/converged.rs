@@ -195,7 +195,9 @@ impl Runner<'_, '_> {
                 .map_or(Flow::Next, |r| Flow::Done(Outcome::Stopped(r))));
         }
         if !relaxing {
-            let factor = growth(iterations, self.ctl.optimal_iterations, error, allowed);
+            // the iterations that cost a factorisation: chord corrections are a solve each
+            let factorised = iterations - converged.chords;
+            let factor = growth(factorised, self.ctl.optimal_iterations, error, allowed);
             if plan.mode == Mode::Load && self.switching.auto && self.lambda_yield.is_finite() {
                 // approach the first yield in small load steps
                 self.sizes.load = (self.sizes.load * factor).min(0.05 * self.lambda_yield);

@@ -155,6 +155,7 @@ impl<'m, 'o> Runner<'m, 'o> {
             // could carry the structure past its limit point (tests/path_following.rs shows it on the bar).
             hold_flipping_points: matches!(mode, Mode::Indirect | Mode::Dissipation),
             capture: false,
+            chord_contraction: self.ctl.chord_contraction,
         }
     }
 
