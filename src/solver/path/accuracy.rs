@@ -106,6 +106,31 @@ mod tests {
     }
 
     #[test]
+    fn a_relaxation_step_whose_imbalance_stays_as_gamma_grows_is_unresolved_not_rejected() {
+        // the caller judges a relaxation step by its pseudo-time step 1/γ, and a retry divides γ by the
+        // factor: the increment shrinks as for an ordinary step
+        let mut a = Accuracy::default();
+        let mut gamma = 1e-2;
+        let verdict = loop {
+            match a.judge(Mode::Indirect, 1.0 / gamma, -1.08, 1.0, false) {
+                Verdict::Retry { factor } => gamma /= factor,
+                v => break v,
+            }
+        };
+        assert_eq!(verdict, Verdict::Unresolved { first: 1e2 });
+        // judged by γ itself, which grows, the same imbalance stopped the run
+        let mut a = Accuracy::default();
+        let mut gamma = 1e-2;
+        let verdict = loop {
+            match a.judge(Mode::Indirect, gamma, -1.08, 1.0, false) {
+                Verdict::Retry { factor } => gamma /= factor,
+                v => break v,
+            }
+        };
+        assert_eq!(verdict, Verdict::Reject);
+    }
+
+    #[test]
     fn an_inaccurate_step_is_retried_smaller_then_stops_the_run() {
         let mut a = Accuracy::default();
         assert_eq!(

@@ -72,7 +72,11 @@ impl Runner<'_, '_> {
         let (plan, error, allowed) = (attempt.plan, attempt.error, attempt.allowed);
         let relaxing = plan.gamma.is_some();
         let jumps = self.ctl.relaxation && !relaxing;
-        let verdict = accuracy.judge(plan.mode, plan.size, error, allowed, jumps);
+        // The increment the accuracy control shrinks: a relaxation step's pseudo-time step is 1/γ (its
+        // retries raise γ), so that an imbalance that stays while it shrinks fiftyfold is an unresolved
+        // jump, as for an ordinary step, and not a reason to stop.
+        let increment = plan.gamma.map_or(plan.size, |g| 1.0 / g);
+        let verdict = accuracy.judge(plan.mode, increment, error, allowed, jumps);
         match verdict {
             Verdict::Accept => {}
             Verdict::Jump => self.observer.message(&format!(
