@@ -193,22 +193,6 @@ fn meaningless_values_are_refused() {
         assert!(e.contains("control.chord_contraction"), "{bad}: {e}");
     }
     Case::parse(&control("chord_contraction = 0.5"), Path::new("c.toml")).unwrap();
-    // the kick's growth: in [1, 4], and only with relaxation steps
-    for bad in [
-        "relaxation = true\nrelaxation_kick_growth = 0.5",
-        "relaxation = true\nrelaxation_kick_growth = 5",
-        "relaxation_kick_growth = 2",
-    ] {
-        let e = Case::parse(&control(bad), Path::new("c.toml"))
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("control.relaxation_kick_growth"), "{bad}: {e}");
-    }
-    Case::parse(
-        &control("relaxation = true\nrelaxation_kick_growth = 2"),
-        Path::new("c.toml"),
-    )
-    .unwrap();
     Case::parse(
         &control("relaxed_equilibria = true\nrelaxation = true\nrelease_held = true\nrelaxation_tolerance = 1e-6"),
         Path::new("c.toml"),

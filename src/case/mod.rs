@@ -526,11 +526,6 @@ pub struct ControlSpec {
     /// default) factorises at every correction. In [0, 1).
     #[serde(default)]
     pub chord_contraction: f64,
-    /// Factor on the kick of a relaxation that starts because the first ordinary step after the previous
-    /// relaxation failed, per such relaxation in a row (`solver::path::relax::kick_factor`, at most 64 ×
-    /// the held mode's increment); default 1 (the kick stays the held mode's increment). In [1, 4].
-    #[serde(default = "default_relaxation_kick_growth")]
-    pub relaxation_kick_growth: f64,
 }
 
 impl ControlSpec {
@@ -558,9 +553,6 @@ fn default_optimal_iterations() -> usize {
 }
 fn default_max_cutbacks() -> usize {
     10
-}
-fn default_relaxation_kick_growth() -> f64 {
-    1.0
 }
 fn default_energy_tolerance() -> f64 {
     4e-3
@@ -590,7 +582,6 @@ impl Default for ControlSpec {
             release_held: false,
             relaxation_tolerance: None,
             chord_contraction: 0.0,
-            relaxation_kick_growth: default_relaxation_kick_growth(),
         }
     }
 }
@@ -1075,21 +1066,6 @@ impl Case {
                     "must lie in [0, 1) (0: a factorisation at every correction), got {}",
                     c.chord_contraction
                 ),
-            ));
-        }
-        if !(1.0..=4.0).contains(&c.relaxation_kick_growth) {
-            return Err(self.invalid(
-                "control.relaxation_kick_growth",
-                format!(
-                    "must lie in [1, 4] (1: the kick never grows), got {}",
-                    c.relaxation_kick_growth
-                ),
-            ));
-        }
-        if c.relaxation_kick_growth > 1.0 && !c.relaxation {
-            return Err(self.invalid(
-                "control.relaxation_kick_growth",
-                "grows the kick of relaxations, so it needs `relaxation = true`",
             ));
         }
         if c.relaxed_equilibria && !c.relaxation {

@@ -42,20 +42,6 @@ pub const RELAX_MAX_STEPS: usize = 2000;
 /// relaxation on its way to an equilibrium keeps lowering it; one wandering between damped states does not.
 pub const RELAX_STALL_STEPS: usize = 200;
 
-/// Largest factor on the kick of a relaxation ([`kick_factor`]).
-pub const RELAX_KICK_MAX_FACTOR: f64 = 64.0;
-
-/// The factor on the kick (the first relaxation step's advance of the held control) of a relaxation that
-/// starts right after `cycles` relaxations in a row, each followed at once by a failed ordinary step:
-/// `growth^cycles`, at most [`RELAX_KICK_MAX_FACTOR`]. On a plateau where every ordinary step after a
-/// relaxation fails, the path advances only by the kicks; a kick that stays at the cut-back step size
-/// takes hundreds of such cycles to cross it, one that grows a few dozen.
-pub fn kick_factor(growth: f64, cycles: usize) -> f64 {
-    growth
-        .powi(cycles.min(64) as i32)
-        .min(RELAX_KICK_MAX_FACTOR)
-}
-
 /// The out-of-balance record of one relaxation ([`RELAX_STALL_STEPS`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RelaxProgress {
@@ -114,9 +100,6 @@ pub(super) struct Relaxations {
     pub(super) in_a_row: usize,
     /// Every relaxation step (and jump taken as one), in order.
     pub(super) steps: Vec<usize>,
-    /// Relaxations in a row, each started by the failure of the first ordinary step after the previous
-    /// one ([`kick_factor`]); 0 once an ordinary step converges.
-    pub(super) cycles: usize,
 }
 
 /// The control a relaxation holds: the failing mode's quantity when it is a displacement (the platen or
@@ -156,8 +139,7 @@ impl Runner<'_, '_> {
             self.switch_to(mode, step, "to relax the structure");
         }
         let plan = if self.relax.current.as_ref().is_some_and(|r| r.steps == 0) {
-            let kick = kick_factor(self.ctl.relaxation_kick_growth, self.relax.cycles);
-            self.plan_for(mode, kick * self.sizes.get(mode))
+            self.plan_for(mode, self.sizes.get(mode))
         } else {
             Plan {
                 mode,
@@ -294,11 +276,6 @@ impl Runner<'_, '_> {
                 failure: failure.to_string(),
             });
         }
-        self.relax.cycles = if after_relaxation {
-            self.relax.cycles + 1
-        } else {
-            0
-        };
         self.observer.message(&format!(
             "step {step}: relaxing the structure at the held {} value",
             self.relax_mode().name()
@@ -334,16 +311,6 @@ mod tests {
             Mode::Displacement
         );
         assert_eq!(relax_mode(Mode::Load, Mode::Load), Mode::Load);
-    }
-
-    #[test]
-    fn the_kick_grows_with_the_cycles_up_to_its_cap() {
-        assert_eq!(kick_factor(1.0, 0), 1.0);
-        assert_eq!(kick_factor(1.0, 50), 1.0, "growth 1: the kick never grows");
-        assert_eq!(kick_factor(2.0, 0), 1.0);
-        assert_eq!(kick_factor(2.0, 3), 8.0);
-        assert_eq!(kick_factor(2.0, 6), RELAX_KICK_MAX_FACTOR);
-        assert_eq!(kick_factor(2.0, 1000), RELAX_KICK_MAX_FACTOR);
     }
 
     #[test]
