@@ -16,15 +16,27 @@ const R: f64 = 25e-3;
 
 /// A case on a specimen of meshes/ with a `[blocks]` table (the case path locates the mesh only).
 fn case(geo: &str, blocks: &str, h: f64) -> Case {
-    let text = format!(
+    let interfaces = format!("[interfaces]\ninsert = {{ curves = [\"{BLOCK_CURVE}\"] }}\n");
+    case_with(geo, blocks, h, &interfaces).unwrap()
+}
+
+/// As [`case`], with `extra` (an `[interfaces]` table, further materials, …) in place of the interfaces on
+/// block boundaries; `[blocks]` is left out when `blocks` is empty.
+fn case_with(geo: &str, blocks: &str, h: f64, extra: &str) -> Result<Case, czfem::case::CaseError> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/blocks_test.toml");
+    Case::parse(&case_text(geo, blocks, h, extra), &path)
+}
+
+/// The text of [`case_with`]'s case, its mesh path relative to cases/.
+fn case_text(geo: &str, blocks: &str, h: f64, extra: &str) -> String {
+    format!(
         "[mesh]\nfile = \"../meshes/{geo}\"\nsize = {h:e}\n[materials.sr1]\nyoung = 5e9\npoisson = 0.25\n\
          [materials.sr1.cohesive]\nsigma_t0 = 2e6\nc0 = 6e6\nphi_deg = 35\nGfI = 20\nGfII = 200\n\
-         [regions]\nrock = \"sr1\"\n[interfaces]\ninsert = {{ curves = [\"{BLOCK_CURVE}\"] }}\n\
-         [[supports]]\ngroup = \"{}\"\nx = 0.0\ny = 0.0\n[blocks]\n{blocks}\n",
-        if geo.starts_with("ucs") { "bottom" } else { "bottom_jaw" }
-    );
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/blocks_test.toml");
-    Case::parse(&text, &path).unwrap()
+         [regions]\nrock = \"sr1\"\n{extra}\n\
+         [[supports]]\ngroup = \"{}\"\nx = 0.0\ny = 0.0\n{}{blocks}\n",
+        if geo.starts_with("ucs") { "bottom" } else { "bottom_jaw" },
+        if blocks.is_empty() { "" } else { "[blocks]\n" }
+    )
 }
 
 fn build(c: &Case) -> BlockMesh {
@@ -421,4 +433,141 @@ fn bad_blocks_tables_give_clear_errors() {
         "{err}"
     );
     assert!(!err.contains("panicked"));
+}
+
+/// A second interface population inside the blocks (a stronger crack population) with the existing keys:
+/// `insert = "all"`, the inner law as `[interfaces] material`, and an override giving the block boundaries
+/// their own law.
+const INNER: &str = "[materials.inner]\nyoung = 5e9\npoisson = 0.25\n[materials.inner.cohesive]\n\
+    sigma_t0 = 4e6\nc0 = 12e6\nphi_deg = 35\nGfI = 40\nGfII = 400\n\
+    [interfaces]\ninsert = \"all\"\nmaterial = \"inner\"\n\
+    [[interfaces.override]]\ncurve = \"block_boundaries\"\nmaterial = \"sr1\"\n";
+
+#[test]
+fn a_second_interface_material_inside_the_blocks() {
+    let blocks = "type = \"voronoi\"\nsize = 8e-3\nseed = 1\nyoung_heterogeneity = { cov = 0.3, seed = 4 }\n\
+                  strength_heterogeneity = { cov = 0.2, seed = 5 }";
+    let c = case_with("ucs_specimen.geo", blocks, 4e-3, INNER).unwrap();
+    let b = build(&c);
+    let cell = cell_of_triangles(&b);
+    let laced = insert_interfaces(&b.mesh, &InsertRule::All).unwrap();
+    // all-edge insertion: every triangle owns its three nodes, one interface on every interior edge
+    assert_eq!(laced.coords.len(), 3 * b.mesh.triangles.len());
+    assert_eq!(laced.interfaces.len(), laced.interior_edges);
+    let model = build_model(&c, laced).unwrap();
+    // the same blocks with interfaces on block boundaries only: the reference of the boundary population,
+    // per-segment strength factors included
+    let bc = case("ucs_specimen.geo", blocks, 4e-3);
+    let bl = insert_interfaces(&b.mesh, &InsertRule::Curves(vec![BLOCK_CURVE.into()])).unwrap();
+    let bm = build_model(&bc, bl).unwrap();
+    let mut boundary_law: BTreeMap<(usize, usize), (f64, f64)> = BTreeMap::new();
+    for (f, law) in bm.mesh.interfaces.iter().zip(&bm.laws) {
+        let InterfaceLaw::Gbk(p) = law else {
+            panic!("not GBK")
+        };
+        let e = f.parent_edge;
+        boundary_law.insert((e[0].min(e[1]), e[0].max(e[1])), (p.sigma_t0(), p.c0()));
+    }
+    let (mut n_boundary, mut n_inner) = (0, 0);
+    for (f, law) in model.mesh.interfaces.iter().zip(&model.laws) {
+        let InterfaceLaw::Gbk(p) = law else {
+            panic!("not GBK")
+        };
+        let e = f.parent_edge;
+        let key = (e[0].min(e[1]), e[0].max(e[1]));
+        // the generator's cells decide independently which side of a block boundary a triangle is on
+        if cell[f.triangles[0]] != cell[f.triangles[1]] {
+            let (s, c0) = boundary_law[&key];
+            assert_eq!(
+                (p.sigma_t0(), p.c0()),
+                (s, c0),
+                "boundary interface {key:?}"
+            );
+            assert_eq!((p.gf_i(), p.gf_ii()), (20.0, 200.0));
+            n_boundary += 1;
+        } else {
+            assert!(!boundary_law.contains_key(&key), "{key:?}");
+            assert_eq!(
+                (p.sigma_t0(), p.c0()),
+                (4e6, 12e6),
+                "inner interface {key:?}"
+            );
+            assert_eq!((p.gf_i(), p.gf_ii()), (40.0, 400.0));
+            n_inner += 1;
+        }
+    }
+    assert_eq!(n_boundary, bm.mesh.interfaces.len());
+    assert_eq!(n_boundary + n_inner, model.mesh.interfaces.len());
+    assert!(
+        n_inner > n_boundary,
+        "{n_inner} inner, {n_boundary} boundary"
+    );
+    // the boundary strengths do scatter per segment, and E per block is the same as without the inner
+    // interfaces (the blocks are found through them)
+    let scattered = boundary_law
+        .values()
+        .filter(|v| (v.0 / 2e6 - 1.0).abs() > 0.05)
+        .count();
+    assert!(scattered > n_boundary / 2, "{scattered} of {n_boundary}");
+    assert_eq!(model.triangle_young_factor, bm.triangle_young_factor);
+    let blocks_found = czfem::blocks::hetero::triangle_blocks(&model.mesh);
+    for (t, &k) in blocks_found.iter().enumerate() {
+        assert_eq!(
+            cell[t],
+            cell[blocks_found.iter().position(|&j| j == k).unwrap()]
+        );
+    }
+    assert_eq!(
+        blocks_found.iter().max().unwrap() + 1,
+        b.stats.blocks,
+        "one block per cell"
+    );
+}
+
+#[test]
+fn the_inner_material_recipe_gives_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let check = |blocks: &str, extra: &str| {
+        let file = dir.path().join("inner.toml");
+        let text = case_text("ucs_specimen.geo", blocks, 8e-3, extra)
+            .replace("../meshes/", &format!("{root}/meshes/"));
+        std::fs::write(&file, text).unwrap();
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_czfem"))
+            .args(["check", file.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        assert!(
+            !out.status.success() && err.starts_with("error:") && !err.contains("panicked"),
+            "{err}"
+        );
+        err
+    };
+    let blocks = "type = \"voronoi\"\nsize = 1.6e-2\nseed = 1";
+    let e = check(
+        blocks,
+        &INNER.replace("material = \"inner\"", "material = \"innr\""),
+    );
+    assert!(
+        e.contains("`interfaces.material`: unknown material `innr`"),
+        "{e}"
+    );
+    let no_law = INNER.replace("[materials.inner.cohesive]", "[materials.other.cohesive]");
+    let no_law = no_law.replace(
+        "[interfaces]",
+        "[materials.other]\nyoung = 5e9\npoisson = 0.25\n[interfaces]",
+    );
+    let e = check(blocks, &no_law);
+    assert!(
+        e.contains("material `inner`, which has no [materials.inner.cohesive] table"),
+        "{e}"
+    );
+    // without [blocks] there is no block-boundary curve to override
+    let e = check("", INNER);
+    assert!(
+        e.contains("`interfaces.override[0]`")
+            && e.contains("no physical curve `block_boundaries`"),
+        "{e}"
+    );
 }
