@@ -70,7 +70,6 @@ pub struct RunWriter<'m> {
     quiet: bool,
     peak: Option<Snapshot>,
     last: Option<Snapshot>,
-    peak_load: f64,
     outline: Vec<[(f64, f64); 2]>,
     specimen: (f64, f64),
     manifest: Manifest,
@@ -140,7 +139,6 @@ impl<'m> RunWriter<'m> {
             quiet,
             peak: None,
             last: None,
-            peak_load: f64::NEG_INFINITY,
             outline: boundary_outline(model),
             specimen: model.specimen_size(&case.report),
             manifest,
@@ -549,8 +547,9 @@ impl Observer for RunWriter<'_> {
         if due {
             self.write_step(&snap)?;
         }
-        if rec.load_n > self.peak_load {
-            self.peak_load = rec.load_n;
+        // the solver's running peak: equilibria only, so a relaxation step whose load passes the peak (a
+        // damped state, not an equilibrium) is neither the peak's VTU nor its crack counts
+        if view.is_peak {
             self.peak = Some(self.snapshot(view));
         }
         self.last = Some(snap);
