@@ -548,8 +548,9 @@ impl Observer for RunWriter<'_> {
             self.write_step(&snap)?;
         }
         // the solver's running peak: equilibria only, so a relaxation step whose load passes the peak (a
-        // damped state, not an equilibrium) is neither the peak's VTU nor its crack counts
-        if view.is_peak {
+        // damped state, not an equilibrium) is neither the peak's VTU nor its crack counts; the initial state
+        // stands for it until there is one (the solver's peak step is 0 then)
+        if view.is_peak || self.peak.is_none() {
             self.peak = Some(self.snapshot(view));
         }
         self.last = Some(snap);
