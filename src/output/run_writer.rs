@@ -71,7 +71,6 @@ pub struct RunWriter<'m> {
     quiet: bool,
     peak: Option<Snapshot>,
     last: Option<Snapshot>,
-    peak_load: f64,
     outline: Vec<[(f64, f64); 2]>,
     specimen: (f64, f64),
     manifest: Manifest,
@@ -134,7 +133,6 @@ impl<'m> RunWriter<'m> {
             quiet,
             peak: None,
             last: None,
-            peak_load: f64::NEG_INFINITY,
             outline: boundary_outline(model),
             specimen: model.specimen_size(&case.report),
             manifest,
@@ -529,8 +527,10 @@ impl Observer for RunWriter<'_> {
         if due {
             self.write_step(&snap)?;
         }
-        if rec.load_n > self.peak_load {
-            self.peak_load = rec.load_n;
+        // the solver's running peak: equilibria only, so a relaxation step whose load passes the peak (a
+        // damped state, not an equilibrium) is neither the peak's VTU nor its crack counts; the initial state
+        // stands for it until there is one (the solver's peak step is 0 then)
+        if view.is_peak || self.peak.is_none() {
             self.peak = Some(self.snapshot(view));
         }
         self.last = Some(snap);
