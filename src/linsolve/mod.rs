@@ -747,7 +747,7 @@ mod tests {
 
     /// A symmetric 2-D five-point Laplacian on an `m × m` grid with `shift` on the diagonal, plus random
     /// symmetric off-diagonal couplings of distant pairs (a pattern AMD has to work on).
-    fn symmetric(m: usize, shift: f64) -> (Pattern, Vec<f64>) {
+    pub(super) fn symmetric(m: usize, shift: f64) -> (Pattern, Vec<f64>) {
         let n = m * m;
         let id = |i: usize, j: usize| (j * m + i) as u32;
         let mut e = Vec::new();

@@ -46,8 +46,7 @@ impl Order {
     pub fn of(pattern: &Pattern, ordering: Ordering) -> Result<Option<Order>, SolveError> {
         match ordering {
             Ordering::Amd => Ok(None),
-            Ordering::NestedDissection => nested_dissection(pattern)
-                .map(|(forward, inverse)| Some(Order { forward, inverse })),
+            Ordering::NestedDissection => nested_dissection(pattern).map(Some),
         }
     }
 }
@@ -67,9 +66,8 @@ pub fn faer_ordering(
     }
 }
 
-/// The nested-dissection ordering of `pattern` as `(forward, inverse)`: `forward[new] = old`,
-/// `inverse[old] = new`.
-pub fn nested_dissection(pattern: &Pattern) -> Result<(Vec<u32>, Vec<u32>), SolveError> {
+/// The nested-dissection ordering of `pattern`.
+pub fn nested_dissection(pattern: &Pattern) -> Result<Order, SolveError> {
     let n = pattern.n;
     let too_large = || SolveError::Symbolic(format!("{n} equations exceed METIS's index range"));
     // the adjacency of the symmetrised pattern, without the diagonal
@@ -84,6 +82,14 @@ pub fn nested_dissection(pattern: &Pattern) -> Result<(Vec<u32>, Vec<u32>), Solv
     }
     pairs.sort_unstable();
     pairs.dedup();
+    if pairs.is_empty() {
+        // no couplings: every ordering is as good
+        let identity: Vec<u32> = (0..n as u32).collect();
+        return Ok(Order {
+            forward: identity.clone(),
+            inverse: identity,
+        });
+    }
     let mut xadj: Vec<metis_sys::idx_t> = vec![0; n + 1];
     for &(r, _) in &pairs {
         xadj[r as usize + 1] += 1;
@@ -95,11 +101,6 @@ pub fn nested_dissection(pattern: &Pattern) -> Result<(Vec<u32>, Vec<u32>), Solv
         .iter()
         .map(|&(_, c)| metis_sys::idx_t::try_from(c).map_err(|_| too_large()))
         .collect::<Result<_, _>>()?;
-    if pairs.is_empty() {
-        // no couplings: every ordering is as good
-        let identity: Vec<u32> = (0..n as u32).collect();
-        return Ok((identity.clone(), identity));
-    }
     let mut nvtxs = metis_sys::idx_t::try_from(n).map_err(|_| too_large())?;
     let mut options = [0 as metis_sys::idx_t; metis_sys::METIS_NOPTIONS as usize];
     let mut perm: Vec<metis_sys::idx_t> = vec![0; n];
@@ -137,48 +138,30 @@ pub fn nested_dissection(pattern: &Pattern) -> Result<(Vec<u32>, Vec<u32>), Solv
             "METIS_NodeND returned no permutation".into(),
         ));
     }
-    Ok((forward, inverse))
+    Ok(Order { forward, inverse })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// The 5-point Laplacian pattern of a k × k grid.
-    fn grid(k: usize) -> Pattern {
-        let id = |i: usize, j: usize| (i * k + j) as u32;
-        let mut e = Vec::new();
-        for i in 0..k {
-            for j in 0..k {
-                if i + 1 < k {
-                    e.push((id(i, j), id(i + 1, j)));
-                    e.push((id(i + 1, j), id(i, j)));
-                }
-                if j + 1 < k {
-                    e.push((id(i, j), id(i, j + 1)));
-                    e.push((id(i, j + 1), id(i, j)));
-                }
-            }
-        }
-        Pattern::from_entries(k * k, e).unwrap()
-    }
+    use crate::linsolve::tests::symmetric;
 
     #[test]
     fn nested_dissection_is_a_permutation_and_the_same_every_time() {
-        let p = grid(30);
-        let (f, i) = nested_dissection(&p).unwrap();
-        let mut sorted = f.clone();
+        let (p, _) = symmetric(30, 0.0);
+        let order = nested_dissection(&p).unwrap();
+        let mut sorted = order.forward.clone();
         sorted.sort_unstable();
         assert_eq!(sorted, (0..900).collect::<Vec<u32>>());
-        for (new, &old) in f.iter().enumerate() {
-            assert_eq!(i[old as usize] as usize, new);
+        for (new, &old) in order.forward.iter().enumerate() {
+            assert_eq!(order.inverse[old as usize] as usize, new);
         }
-        assert_eq!(nested_dissection(&p).unwrap(), (f, i));
+        assert_eq!(nested_dissection(&p).unwrap(), order);
     }
 
     #[test]
     fn a_pattern_without_couplings_keeps_its_order() {
         let p = Pattern::from_entries(4, Vec::new()).unwrap();
-        assert_eq!(nested_dissection(&p).unwrap().0, vec![0, 1, 2, 3]);
+        assert_eq!(nested_dissection(&p).unwrap().forward, vec![0, 1, 2, 3]);
     }
 }
