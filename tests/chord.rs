@@ -7,11 +7,11 @@ mod common;
 
 use czfem::case::Case;
 use czfem::output::summary::Summary;
-use std::path::PathBuf;
 
 /// Coarse enough for seconds, fine enough to soften, crack and relax.
 const SIZE: f64 = 3e-3;
 
+/// The coarse disc with `control.chord_contraction = contraction` (by [`common::run_quiet`]).
 fn run_with(contraction: f64) -> Summary {
     if let Err(e) = czfem::mesh::gmsh_version() {
         panic!("this test needs the gmsh command on PATH: {e}");
@@ -19,27 +19,13 @@ fn run_with(contraction: f64) -> Summary {
     let mut case =
         Case::load(&common::root().join("cases/brazilian.toml")).expect("brazilian.toml loads");
     case.control.chord_contraction = contraction;
-    let out_dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join("chord")
-        .join(format!("contraction-{contraction}"));
-    if out_dir.exists() {
-        std::fs::remove_dir_all(&out_dir).expect("clear the output folder");
-    }
-    let options = czfem::run::RunOptions {
-        out_dir: Some(out_dir),
-        size: Some(SIZE),
-        quiet: true,
-        ..Default::default()
-    };
-    czfem::run::run(&case, &options)
-        .unwrap_or_else(|e| panic!("the run with chord_contraction = {contraction} failed: {e}"))
-        .summary
+    let tag = format!("contraction-{contraction}");
+    common::run_quiet(&case, Some(SIZE), "chord", &tag).summary
 }
 
 #[test]
 fn chord_corrections_reach_the_same_peak_and_stop_in_fewer_factorisations() {
-    let full = run_with(0.0);
-    let chord = run_with(0.5);
+    let (full, chord) = common::without_and_with(|on| run_with(if on { 0.5 } else { 0.0 }));
     assert_eq!(full.status, "completed");
     assert_eq!(chord.status, full.status);
     assert_eq!(full.solver.chord_solves, 0);
