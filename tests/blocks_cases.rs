@@ -5,7 +5,12 @@
 //! - `cases/ucs_blocks_inner.toml` (d = 8 mm, h = 4 mm), interfaces inside the blocks as well as on their
 //!   boundaries, passes its peak early and softens: equilibria come down to half of it within 900 steps
 //!   (measured: the peak at step 71, 0.4 of it by step 645, the 20 % stop at step 767), where the same blocks
-//!   with interfaces on their boundaries only still carry a rising load at step 1500.
+//!   with interfaces on their boundaries only still carry a rising load at step 1500;
+//! - mesh convergence at fixed blocks: the coarse block disc (d = 5 mm, block seed 1) at h = d/2 and d/3, 200
+//!   steps each, locks at neither size (each passes its peak before step 150, and its equilibria past the
+//!   peak come down to 0.92 of it by step 200; measured 0.87 and 0.91), and its Brazilian strength changes by
+//!   less than 3 % between the two (measured 0.19 %). validation/convergence/README.md has the study at
+//!   h = d … d/4 and 3 block seeds.
 
 use std::path::Path;
 
@@ -15,23 +20,30 @@ fn coarse_case(dir: &Path, name: &str, h: f64, d: f64, max_steps: usize) -> std:
     let root = env!("CARGO_MANIFEST_DIR");
     let text = std::fs::read_to_string(Path::new(root).join(format!("cases/{name}.toml"))).unwrap();
     let mut section = String::new();
+    let mut replaced = 0;
     let lines: Vec<String> = text
         .lines()
         .map(|l| {
             if l.starts_with('[') {
                 section = l.trim().to_string();
             }
-            match (
+            let edit = match (
                 section.as_str(),
                 l.starts_with("size =") || l.starts_with("max_steps"),
             ) {
-                ("[mesh]", true) => format!("size = {h:e}"),
-                ("[blocks]", true) => format!("size = {d:e}"),
-                ("[stop]", true) => format!("max_steps = {max_steps}"),
-                _ => l.replace("../meshes/", &format!("{root}/meshes/")),
-            }
+                ("[mesh]", true) => Some(format!("size = {h:e}")),
+                ("[blocks]", true) => Some(format!("size = {d:e}")),
+                ("[stop]", true) => Some(format!("max_steps = {max_steps}")),
+                _ => None,
+            };
+            replaced += usize::from(edit.is_some());
+            edit.unwrap_or_else(|| l.replace("../meshes/", &format!("{root}/meshes/")))
         })
         .collect();
+    assert_eq!(
+        replaced, 3,
+        "{name}: the case no longer has the keys this test edits"
+    );
     let path = dir.join("coarse_blocks.toml");
     std::fs::write(&path, lines.join("\n")).unwrap();
     path
@@ -134,4 +146,43 @@ fn the_coarse_block_ucs_with_inner_interfaces_softens() {
         n("softening_at_peak")
     );
     assert!(out.join(format!("steps/step_{peak_step:05}.vtu")).exists());
+}
+
+#[test]
+fn the_coarse_block_disc_converges_at_fixed_blocks_without_locking() {
+    let d = 5e-3;
+    let dir = tempfile::tempdir().unwrap();
+    let mut strengths = Vec::new();
+    for h in [d / 2.0, d / 3.0] {
+        let case = coarse_case(dir.path(), "brazilian_blocks", h, d, 200);
+        let out = dir.path().join(format!("out_{h:e}"));
+        let (rows, stderr) = run(&case, &out);
+        let (peak_step, peak, after) = peak_and_after(&rows);
+        assert!(
+            peak_step < 150,
+            "h = {h}: no peak before step 150 (locking?): {peak_step}; {stderr}"
+        );
+        assert!(
+            after <= 0.92 * peak,
+            "h = {h}: past the peak the equilibria come down only to {:.3} of it",
+            after / peak
+        );
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        let bts = summary["brazilian_strength_Pa"]
+            .as_f64()
+            .unwrap_or_else(|| panic!("h = {h}: no strength in {summary}"));
+        println!(
+            "h = {h:e} m: peak {peak:.1} N at step {peak_step}, BTS {bts:.4e} Pa, down to {:.3} of the peak",
+            after / peak
+        );
+        strengths.push(bts);
+    }
+    let change = (strengths[1] - strengths[0]).abs() / strengths[1];
+    assert!(
+        change < 0.03,
+        "the strength changes by {:.2} % from h = d/2 to d/3",
+        100.0 * change
+    );
 }
