@@ -5,7 +5,8 @@
 # Columns: the configuration and block type, E CoV per block, block seed, d and h (m), equations, the peak
 # (step, load, strength in MPa: UCS = P/W, BTS = 2P/(pi D t)), the softening interfaces at the peak split
 # tension / shear and the tension share, the lowest equilibrium past the peak as a fraction of it (empty if
-# none: the peak was not passed), steps, relaxation steps, Newton iterations, how the run ended, wall time.
+# none: the peak was not passed) and the lowest load of any step past it (relaxation steps included), steps,
+# relaxation steps, Newton iterations (in all and up to the peak step), how the run ended, wall time.
 import csv, json, sys, tomllib
 from pathlib import Path
 
@@ -13,6 +14,8 @@ rows = []
 for arg in sys.argv[2:]:
     config, study = arg.split("=", 1)
     for run in sorted(Path(study, "runs").iterdir()):
+        if not (run / "summary.json").exists():
+            continue
         s = json.loads((run / "summary.json").read_text())
         if s["status"] == "running":
             continue
@@ -21,6 +24,7 @@ for arg in sys.argv[2:]:
         path = list(csv.DictReader(open(run / "path.csv")))
         peak = s["peak_step"]
         after = [float(r["load_N"]) for r in path if int(r["step"]) > peak and r["control_mode"] != "relaxation"]
+        anyafter = [float(r["load_N"]) for r in path if int(r["step"]) > peak]
         t, sh = s["softening_tension_at_peak"], s["softening_shear_at_peak"]
         strength = s["ucs_Pa"] if s["ucs_Pa"] is not None else s["brazilian_strength_Pa"]
         rows.append({
@@ -38,10 +42,12 @@ for arg in sys.argv[2:]:
             "softening_shear_at_peak": sh,
             "tension_share": "%.3f" % (t / (t + sh)) if t + sh else "",
             "lowest_after_peak": "%.3f" % (min(after) / s["peak_load_N"]) if after else "",
+            "lowest_any_after_peak": "%.3f" % (min(anyafter) / s["peak_load_N"]) if anyafter else "",
             "steps": s["steps"],
             "relaxation_steps": len(s["relaxation_steps"]),
             "newton_iterations": s["newton_iterations"],
-            "ended": s["status"].split(":")[0] + (": step limit" if "max_steps" in s["status"] or "step limit" in s["status"] else ""),
+            "iterations_to_peak": sum(int(r["iterations"]) for r in path if int(r["step"]) <= peak),
+            "ended": ":".join(s["status"].split(":")[:2]).split(" (")[0],
             "wall_s": "%.1f" % s["wall_s"],
         })
 with open(sys.argv[1], "w", newline="") as f:
