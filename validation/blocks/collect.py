@@ -1,7 +1,8 @@
 # One CSV row per run of the block studies of this folder (docs/results_blocks.md, "Pre-peak damage in the
 # UCS", "UCS block-seed scatter"), read from each run's summary.json and path.csv.
-# Usage: python3 collect.py OUT.csv CONFIG=STUDY_DIR [CONFIG=STUDY_DIR ...]
-#   CONFIG names the block population ("boundary", "inner", "disc"); STUDY_DIR is a `czfem study` output folder.
+# Usage: python3 collect.py OUT.csv CONFIG=STUDY_DIR [CONFIG=STUDY_DIR ...] [CONFIG=RUN_DIR@H ...]
+#   CONFIG names the block population ("boundary", "inner", "disc"); STUDY_DIR is a `czfem study` output folder;
+#   RUN_DIR@H one `czfem run` output folder of a case without blocks (the all-edge references), meshed at h = H.
 # Columns: the configuration and block type, E CoV per block, block seed, d and h (m), equations, the peak
 # (step, load, strength in MPa: UCS = P/W, BTS = 2P/(pi D t)), the softening interfaces at the peak split
 # tension / shear and the tension share, the lowest equilibrium past the peak as a fraction of it (empty if
@@ -13,14 +14,19 @@ from pathlib import Path
 rows = []
 for arg in sys.argv[2:]:
     config, study = arg.split("=", 1)
-    for run in sorted(Path(study, "runs").iterdir()):
+    if "@" in study:  # one run without blocks
+        study, h = study.split("@")
+        runs = [(Path(study), {"mesh": {"size": float(h)}})]
+    else:
+        runs = [(run, tomllib.loads((Path(study) / "cases" / (run.name + ".toml")).read_text()))
+                for run in sorted(Path(study, "runs").iterdir())]
+    for run, case in runs:
         if not (run / "summary.json").exists():
             continue
         s = json.loads((run / "summary.json").read_text())
         if s["status"] == "running":
             continue
-        case = tomllib.loads((Path(study) / "cases" / (run.name + ".toml")).read_text())
-        b = case["blocks"]
+        b = case.get("blocks", {"type": "all-edge", "size": "", "seed": ""})
         path = list(csv.DictReader(open(run / "path.csv")))
         peak = s["peak_step"]
         after = [float(r["load_N"]) for r in path if int(r["step"]) > peak and r["control_mode"] != "relaxation"]
@@ -34,6 +40,7 @@ for arg in sys.argv[2:]:
             "block_seed": b.get("seed", 0),
             "d_m": b["size"],
             "h_m": case["mesh"]["size"],
+            "interfaces": s["interfaces"],
             "equations": s["dofs"],
             "peak_step": peak,
             "peak_load_N": "%.6g" % s["peak_load_N"],
