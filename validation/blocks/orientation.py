@@ -1,7 +1,8 @@
 # Where the interfaces softening at (near) the peak of a UCS run lie, and in which mode: counts of tension- and
 # shear-dominated softening or cracked interfaces (VTU `mode` = ±1, ±2) by the angle of the interface to the
 # load axis (0° = vertical, parallel to the load: the orientation of an axial splitting crack) and by the
-# distance to the platens. Reads the step VTU at or below the peak step of summary.json.
+# distance to the platens. 15–35° holds the planes of largest Mohr–Coulomb stress ratio in uniaxial compression
+# (45° − φ/2 = 27.5° from the load axis for φ = 35°). Reads the step VTU at or below the peak step of summary.json.
 # Usage: python3 orientation.py RUN_DIR [RUN_DIR ...] (needs meshio)   Prints one block of rows per run.
 import json, sys
 from pathlib import Path
@@ -26,7 +27,7 @@ for run in map(Path, sys.argv[1:]):
     near = np.minimum(ymid - y0, y1 - ymid) < 0.01
     print("%s: %s (peak step %d)" % (run.name, vtu.name, s["peak_step"]))
     print("  angle to load   all  tension shear  tension share | within 10 mm of a platen: tension shear")
-    for lo, hi in [(0, 30), (30, 60), (60, 90.1)]:
+    for lo, hi in [(0, 15), (15, 35), (35, 60), (60, 90.1)]:
         sel = (ang >= lo) & (ang < hi)
         t = np.sum(sel & (mode > 0)); sh = np.sum(sel & (mode < 0))
         tn = np.sum(sel & near & (mode > 0)); sn = np.sum(sel & near & (mode < 0))
