@@ -3,7 +3,7 @@
 # Usage: python3 collect.py OUT.csv CONFIG=STUDY_DIR [CONFIG=STUDY_DIR ...] [CONFIG=RUN_DIR@H ...]
 #   CONFIG names the block population ("boundary", "inner", "disc"); STUDY_DIR is a `czfem study` output folder;
 #   RUN_DIR@H one `czfem run` output folder of a case without blocks (the all-edge references), meshed at h = H.
-# Columns: the configuration and block type, E CoV per block, block seed, d and h (m), equations, the peak
+# Columns: the configuration and block type, E CoV and seed per block, block seed, d and h (m), equations, the peak
 # (step, load, strength in MPa: UCS = P/W, BTS = 2P/(pi D t)), the softening interfaces at the peak split
 # tension / shear and the tension share, the lowest equilibrium past the peak as a fraction of it (empty if
 # none: the peak was not passed) and the lowest load of any step past it (relaxation steps included), steps,
@@ -37,6 +37,7 @@ for arg in sys.argv[2:]:
             "configuration": config,
             "block_type": b["type"],
             "young_cov": b.get("young_heterogeneity", {}).get("cov", 0.0),
+            "young_seed": b.get("young_heterogeneity", {}).get("seed", ""),
             "block_seed": b.get("seed", 0),
             "d_m": b["size"],
             "h_m": case["mesh"]["size"],
