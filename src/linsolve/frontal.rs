@@ -23,10 +23,15 @@
 //! solve of the top first, then of the lanes side by side. Every entry sees the same operations in the
 //! same order, so the solution is the same to the bit as well.
 //!
+//! Partial refactorisation ([`super::partial`]): where the memory allows, every contribution block keeps
+//! its own place, so that a refactorisation eliminates again only the supernodes whose entries, or whose
+//! descendants' entries, changed, and keeps the rest of the factor (the same to the bit).
+//!
 //! Unknowns and equations keep the pattern's numbering outside this module; inside, everything is in the
 //! fill-reducing order `new = perm_inv[old]`.
 
 use super::ordering::{faer_ordering, Order};
+use super::partial::Refactor;
 use super::{Pattern, SolveError};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::lu::partial_pivoting::factor::{lu_in_place, lu_in_place_scratch};
@@ -66,7 +71,41 @@ pub struct FrontalLu {
     /// last the supernodes above them afterwards (one lane only when a split does not pay).
     lanes: Vec<Lane>,
     factorised: bool,
+    /// Partial refactorisation ([`super::partial`]): present when every contribution block is kept.
+    refactor: Option<Refactor>,
 }
+
+/// Parameters of the symbolic analysis ([`FrontalLu::with_options`]).
+#[derive(Clone, Copy, Debug)]
+struct Options<'a> {
+    /// faer's supernode relaxation (`relax: None` keeps the fundamental supernodes, which the tests use
+    /// to control where a pivot lies).
+    supernodal_params: SymbolicSupernodalParams<'a>,
+    /// Parallel lanes wanted, and the least work (flops) for which they are used.
+    max_lanes: usize,
+    min_parallel_flops: f64,
+    /// Every contribution block is kept between factorisations (partial refactorisation) when all of
+    /// them together take at most this share of the factor's entries; else they share a stack.
+    keep_blocks_max_share: f64,
+}
+
+impl Default for Options<'_> {
+    fn default() -> Self {
+        Options {
+            supernodal_params: SymbolicSupernodalParams::default(),
+            max_lanes: rayon::current_num_threads(),
+            min_parallel_flops: PARALLEL_ELIMINATION_MIN_FLOPS,
+            keep_blocks_max_share: KEEP_BLOCKS_MAX_SHARE,
+        }
+    }
+}
+
+/// Partial refactorisation keeps every contribution block when they take at most this share of the
+/// factor's entries and at most [`KEEP_BLOCKS_MAX_ENTRIES`] (more memory for less work; on the default disc
+/// the blocks are 1.5 times the factor, 35 MB, at h = 0.5 mm 2.3 times, 216 MB: docs/benchmark.md).
+pub const KEEP_BLOCKS_MAX_SHARE: f64 = 3.0;
+/// Entries (8 bytes each) the kept contribution blocks may take at most: 1 GiB.
+pub const KEEP_BLOCKS_MAX_ENTRIES: usize = 1 << 27;
 
 /// What the symbolic analysis fixes: ordering, supernodes, tree, assembly maps, storage layout.
 struct Plan {
@@ -151,27 +190,22 @@ impl FrontalLu {
         transpose: &[u32],
         order: Option<&Order>,
     ) -> Result<Self, SolveError> {
-        Self::with_options(
-            pattern,
-            transpose,
-            order,
-            SymbolicSupernodalParams::default(),
-            rayon::current_num_threads(),
-            PARALLEL_ELIMINATION_MIN_FLOPS,
-        )
+        Self::with_options(pattern, transpose, order, Options::default())
     }
 
-    /// [`Self::new`] with faer's supernode relaxation parameters (`relax: None` keeps the fundamental
-    /// supernodes, which the tests use to control where a pivot lies), the number of parallel lanes wanted
-    /// and the least work for which they are used.
+    /// [`Self::new`] with the [`Options`] of the analysis.
     fn with_options(
         pattern: &Pattern,
         transpose: &[u32],
         order: Option<&Order>,
-        supernodal_params: SymbolicSupernodalParams<'_>,
-        max_lanes: usize,
-        min_parallel_flops: f64,
+        options: Options<'_>,
     ) -> Result<Self, SolveError> {
+        let Options {
+            supernodal_params,
+            max_lanes,
+            min_parallel_flops,
+            keep_blocks_max_share,
+        } = options;
         let n = pattern.n;
         if transpose.len() != pattern.nnz() {
             return Err(SolveError::Pattern(
@@ -215,6 +249,8 @@ impl FrontalLu {
             factor_ptr,
             perm_ptr,
             block_at,
+            kept_at,
+            kept_len,
             k_max,
             stack_peak,
             lane_rows,
@@ -225,6 +261,15 @@ impl FrontalLu {
         } = layout(
             pattern, transpose, &sn, &children, &order, &lane_of, n_lanes,
         )?;
+        // Every contribution block kept for partial refactorisations, if they fit in the share allowed.
+        let kept = kept_len.iter().sum::<usize>();
+        let keep =
+            kept as f64 <= keep_blocks_max_share * total as f64 && kept <= KEEP_BLOCKS_MAX_ENTRIES;
+        let (block_at, stack_len) = if keep {
+            (kept_at, kept_len)
+        } else {
+            (block_at, stack_peak)
+        };
         let mut children_ptr = Vec::with_capacity(ns + 1);
         let mut children_flat = Vec::with_capacity(ns);
         children_ptr.push(0u32);
@@ -245,7 +290,7 @@ impl FrontalLu {
                 perms,
                 front: vec![0.0; lane_rows[l] * lane_rows[l]],
                 dense: DenseScratch::new(k_max)?,
-                stack: vec![0.0; stack_peak[l]],
+                stack: vec![0.0; stack_len[l]],
             });
         }
         let mut values = Vec::new();
@@ -282,6 +327,7 @@ impl FrontalLu {
             row_perm: vec![0; total_perm],
             lanes,
             factorised: false,
+            refactor: keep.then(Refactor::default),
         })
     }
 
@@ -309,9 +355,54 @@ impl FrontalLu {
             values,
             row_perm,
             lanes,
+            refactor,
             ..
         } = self;
         let plan = &*plan;
+        // With partial refactorisation only the dirty supernodes are eliminated (none skipped: empty).
+        let dirty: &[bool] = match refactor.as_mut() {
+            Some(r) => r.mark(
+                vals,
+                &plan.postorder,
+                |s| {
+                    &plan.assembly[plan.assembly_ptr[s] as usize..plan.assembly_ptr[s + 1] as usize]
+                },
+                |s| {
+                    &plan.children[plan.children_ptr[s] as usize..plan.children_ptr[s + 1] as usize]
+                },
+                |s| front_flops((plan.end[s] - plan.begin[s]) as usize, plan.n_rows(s)),
+            ),
+            None => &[],
+        };
+        let result = Self::eliminate_lanes(plan, values, row_perm, lanes, vals, dirty);
+        if let Some(r) = refactor.as_mut() {
+            match result {
+                Ok(()) => r.commit(vals),
+                Err(_) => r.invalidate(),
+            }
+        }
+        result?;
+        self.factorised = true;
+        Ok(())
+    }
+
+    /// Share of the elimination work that partial refactorisation kept from earlier factorisations, over
+    /// all factorisations so far (`None`: the contribution blocks are not kept, everything is eliminated).
+    pub fn kept_share(&self) -> Option<f64> {
+        self.refactor.as_ref().map(Refactor::kept_share)
+    }
+
+    /// The lanes of whole subtrees side by side on rayon's threads, then the last lane; only the supernodes
+    /// marked in `dirty` (all if it is empty).
+    fn eliminate_lanes(
+        plan: &Plan,
+        values: &mut [f64],
+        row_perm: &mut [u32],
+        lanes: &mut [Lane],
+        vals: &[f64],
+        dirty: &[bool],
+    ) -> Result<(), FrontalError> {
+        let input = Input { vals, dirty };
         let last = lanes.len() - 1;
         let (subtrees, top) = lanes.split_at_mut(last);
         let mut parts = Vec::with_capacity(subtrees.len());
@@ -326,7 +417,7 @@ impl FrontalLu {
             .par_iter_mut()
             .zip(parts)
             .enumerate()
-            .map(|(id, (lane, (v, p)))| eliminate_lane(plan, id, lane, v, p, vals, &[]))
+            .map(|(id, (lane, (v, p)))| eliminate_lane(plan, id, lane, v, p, input, &[]))
             .collect::<Result<Vec<()>, FrontalError>>()?;
         eliminate_lane(
             plan,
@@ -334,11 +425,9 @@ impl FrontalLu {
             &mut top[0],
             values_rest,
             perms_rest,
-            vals,
+            input,
             subtrees,
-        )?;
-        self.factorised = true;
-        Ok(())
+        )
     }
 
     /// Solves `A X = B` in place for `ncols` column-major right-hand sides (after a successful
@@ -587,6 +676,14 @@ impl Plan {
     }
 }
 
+/// The matrix a factorisation eliminates: its values (in the order of the pattern's entries) and the
+/// supernodes to eliminate ([`super::partial`]; empty: all).
+#[derive(Clone, Copy)]
+struct Input<'a> {
+    vals: &'a [f64],
+    dirty: &'a [bool],
+}
+
 /// Eliminates the supernodes of lane `id` in elimination order. Each front is assembled from the original
 /// entries and its children's contribution blocks (from this lane's stack, or from a lane of `done` for the
 /// roots of their subtrees), factorised where its factor is stored (`values` and `row_perm` being this
@@ -597,9 +694,10 @@ fn eliminate_lane(
     lane: &mut Lane,
     values: &mut [f64],
     row_perm: &mut [u32],
-    vals: &[f64],
+    input: Input<'_>,
     done: &[Lane],
 ) -> Result<(), FrontalError> {
+    let Input { vals, dirty } = input;
     let Lane {
         nodes,
         values: value_range,
@@ -610,6 +708,9 @@ fn eliminate_lane(
     } = lane;
     for &s in &plan.order[nodes.clone()] {
         let s = s as usize;
+        if !dirty.is_empty() && !dirty[s] {
+            continue; // its factor and contribution block are those of the last factorisation
+        }
         let (b, e) = (plan.begin[s] as usize, plan.end[s] as usize);
         let k = e - b;
         let p = plan.n_rows(s);
@@ -796,6 +897,10 @@ struct Layout {
     factor_ptr: Vec<usize>,
     perm_ptr: Vec<u32>,
     block_at: Vec<usize>,
+    /// Where every supernode's contribution block lies when all are kept (none overwritten), and the
+    /// length of each lane's blocks then.
+    kept_at: Vec<usize>,
+    kept_len: Vec<usize>,
     k_max: usize,
     /// Per lane: peak stack length, largest rows below a block, length of the factor and of the row
     /// permutations.
@@ -828,6 +933,8 @@ fn layout(
     let mut factor_ptr = vec![0usize; ns];
     let mut perm_ptr = vec![0u32; ns];
     let mut block_at = vec![0usize; ns];
+    let mut kept_at = vec![0usize; ns];
+    let mut kept_len = vec![0usize; n_lanes];
     let mut k_max = 0usize;
     let mut stack_len = vec![0usize; n_lanes];
     let mut stack_peak = vec![0usize; n_lanes];
@@ -908,6 +1015,8 @@ fn layout(
         k_max = k_max.max(k);
         lane_rows[lane] = lane_rows[lane].max(m - k);
         block_at[s] = stack_len[lane];
+        kept_at[s] = kept_len[lane];
+        kept_len[lane] += (m - k).pow(2);
         stack_len[lane] += (m - k).pow(2);
         stack_peak[lane] = stack_peak[lane].max(stack_len[lane]);
     }
@@ -923,6 +1032,8 @@ fn layout(
         factor_ptr,
         perm_ptr,
         block_at,
+        kept_at,
+        kept_len,
         k_max,
         stack_peak,
         lane_rows,
@@ -1540,7 +1651,8 @@ mod tests {
         }
         let t = transpose_positions(&p);
         let unrelaxed = SymbolicSupernodalParams { relax: None };
-        let f = FrontalLu::with_options(&p, &t, None, unrelaxed, 1, f64::INFINITY).unwrap();
+        let f =
+            FrontalLu::with_options(&p, &t, None, options(unrelaxed, 1, f64::INFINITY)).unwrap();
         (p, v, f)
     }
 
@@ -1611,10 +1723,95 @@ mod tests {
         }
     }
 
+    /// The analysis options of the tests: supernodes, lanes, least work for lanes; contribution blocks kept.
+    fn options(
+        supernodal_params: SymbolicSupernodalParams<'_>,
+        max_lanes: usize,
+        min_parallel_flops: f64,
+    ) -> Options<'_> {
+        Options {
+            supernodal_params,
+            max_lanes,
+            min_parallel_flops,
+            keep_blocks_max_share: f64::INFINITY,
+        }
+    }
+
+    /// `v` with the entries of columns `cols` scaled by 1.5 (a local change of the tangent, as a softening
+    /// interface makes).
+    fn changed_in(p: &Pattern, v: &[f64], cols: Range<usize>) -> Vec<f64> {
+        let mut w = v.to_vec();
+        for col in cols {
+            for q in p.col_ptr[col] as usize..p.col_ptr[col + 1] as usize {
+                w[q] *= 1.5;
+            }
+        }
+        w
+    }
+
+    #[test]
+    fn a_partial_refactorisation_gives_the_full_factorisation_to_the_bit() {
+        // One lane and three; each factorises A, then B (A changed at a corner: only the supernodes on the
+        // corner's path to the root are eliminated again), and is compared with a fresh factorisation of B,
+        // and with one whose blocks share a stack (nothing kept, everything eliminated).
+        let (p, v, t) = grid(40, 1.0);
+        let w = changed_in(&p, &v, 0..2); // node (0, 0)
+        for lanes in [1, 2] {
+            let opts = options(Default::default(), lanes, 0.0);
+            let mut partial = FrontalLu::with_options(&p, &t, None, opts).unwrap();
+            partial.factorize(&v).unwrap();
+            assert_eq!(
+                partial.kept_share(),
+                Some(0.0),
+                "the first elimination keeps nothing"
+            );
+            partial.factorize(&w).unwrap();
+            let kept = partial.kept_share().unwrap();
+            assert!(kept > 0.1 && kept < 0.5, "kept share {kept} over the two");
+            let mut fresh = FrontalLu::with_options(&p, &t, None, opts).unwrap();
+            fresh.factorize(&w).unwrap();
+            let stack_opts = Options {
+                keep_blocks_max_share: 0.0,
+                ..opts
+            };
+            let mut stacked = FrontalLu::with_options(&p, &t, None, stack_opts).unwrap();
+            assert_eq!(stacked.kept_share(), None);
+            stacked.factorize(&w).unwrap();
+            assert!(partial.values == fresh.values && partial.row_perm == fresh.row_perm);
+            assert!(partial.values == stacked.values && partial.row_perm == stacked.row_perm);
+            let b = rhs(p.n, 2);
+            let (mut x, mut y) = (b.clone(), b.clone());
+            partial.solve_in_place(&mut x, 2);
+            stacked.solve_in_place(&mut y, 2);
+            assert!(x == y, "{lanes} lanes");
+            assert!(relative_residual(&p, &w, &x[..p.n], &b[..p.n]) < 1e-12);
+            // the same values again: nothing to eliminate
+            partial.factorize(&w).unwrap();
+            assert!(partial.kept_share().unwrap() > kept);
+            assert!(partial.values == fresh.values);
+        }
+    }
+
+    #[test]
+    fn a_refused_factorisation_leaves_the_next_one_complete() {
+        // A refused matrix stops the elimination part-way, at a corner, leaving that front with its values:
+        // the next factorisation (changed at the centre only, not at that corner) must not keep it.
+        let (p, good, mut f) = grid_with_weak_corners(12, 4.5);
+        let (_, refused, mut fresh) = grid_with_weak_corners(12, 0.0);
+        f.factorize(&good).unwrap();
+        assert!(f.factorize(&refused).is_err());
+        let centre = 6 * 12 + 6;
+        let w = changed_in(&p, &good, centre..centre + 1);
+        f.factorize(&w).unwrap();
+        fresh.factorize(&w).unwrap();
+        assert!(f.values == fresh.values && f.row_perm == fresh.row_perm);
+    }
+
     /// The multifrontal LU of `grid(m, 1.0)` with at most `lanes` lanes, split at any amount of work.
     fn grid_in_lanes(m: usize, lanes: usize) -> (Pattern, Vec<f64>, FrontalLu) {
         let (p, v, t) = grid(m, 1.0);
-        let f = FrontalLu::with_options(&p, &t, None, Default::default(), lanes, 0.0).unwrap();
+        let f =
+            FrontalLu::with_options(&p, &t, None, options(Default::default(), lanes, 0.0)).unwrap();
         (p, v, f)
     }
 
@@ -1730,7 +1927,7 @@ mod tests {
         let (p, v, mut serial) = grid_with_weak_corners(m, 0.0);
         let t = transpose_positions(&p);
         let unrelaxed = SymbolicSupernodalParams { relax: None };
-        let mut split = FrontalLu::with_options(&p, &t, None, unrelaxed, 2, 0.0).unwrap();
+        let mut split = FrontalLu::with_options(&p, &t, None, options(unrelaxed, 2, 0.0)).unwrap();
         assert_eq!(split.lanes(), 3);
         let corners = [0, m - 1, m * (m - 1), m * m - 1];
         for f in [&mut serial, &mut split] {

@@ -29,6 +29,7 @@
 
 pub mod frontal;
 pub mod ordering;
+mod partial;
 use ordering::{Order, Ordering};
 
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -440,6 +441,12 @@ impl LuSolver {
     /// Flops of one numeric factorisation by the multifrontal LU, once it has been analysed.
     pub fn frontal_flops(&self) -> Option<f64> {
         self.frontal.as_ref().map(FrontalLu::flops)
+    }
+
+    /// Share of the multifrontal elimination work that partial refactorisation kept, once the multifrontal
+    /// LU has been analysed with its contribution blocks kept ([`FrontalLu::kept_share`]).
+    pub fn frontal_kept_share(&self) -> Option<f64> {
+        self.frontal.as_ref().and_then(FrontalLu::kept_share)
     }
 
     /// Number of matrices the multifrontal LU refused (a zero pivot inside a supernode, or a solution whose

@@ -120,10 +120,12 @@ pub fn final_report(s: &Summary, out_dir: &Path) -> String {
     );
     let _ = write!(
         t,
-        "  time        {:.2} s wall ({:.2} s assembly + law, {:.2} s factorisation); output in {}",
+        "  time        {:.2} s wall ({:.2} s assembly + law, {:.2} s factorisation, {:.0} % of its \
+         elimination kept); output in {}",
         s.wall_s,
         s.solver.assembly_s,
         s.solver.factorisation_s,
+        100.0 * s.solver.factor_work_kept,
         out_dir.display()
     );
     for w in &s.warnings {

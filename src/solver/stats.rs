@@ -23,6 +23,9 @@ pub struct SolverStats {
     /// Held points released because they overshot their strength surface at convergence
     /// (`control.release_held`, `solver::held`).
     pub held_released_points: usize,
+    /// Share of the multifrontal elimination work (flops) that partial refactorisation kept from the
+    /// previous factorisation (`linsolve::partial`; 0 when the blocks are not kept or no LU was made).
+    pub factor_work_kept: f64,
     /// Time in law updates and assembly, and in factorisations and solves (s).
     pub assembly_s: f64,
     pub factorisation_s: f64,
@@ -37,6 +40,7 @@ impl System<'_> {
             chord_solves: self.chord_solves,
             lu_fallbacks: self.lu.frontal_refusals(),
             lu_refinements: self.lu.refinements(),
+            factor_work_kept: self.lu.frontal_kept_share().unwrap_or(0.0),
             frozen_secant_points: self.frozen_secants,
             held_released_points: self.points_released,
             assembly_s: self.time_assembly,
