@@ -38,6 +38,7 @@ use faer::linalg::lu::partial_pivoting::factor::{lu_in_place, lu_in_place_scratc
 use faer::linalg::matmul::matmul;
 use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_unit_lower_triangular_in_place,
+    solve_upper_triangular_in_place,
 };
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholeskyRaw,
@@ -49,6 +50,10 @@ use std::ops::Range;
 
 /// Fronts whose Schur update has fewer multiply-adds than this use plain loops; larger ones faer's matmul.
 const DENSE_KERNEL_MIN_FLOPS: usize = 4096;
+
+/// Supernodes whose panel has fewer entries than this are solved with plain loops; larger ones with faer's
+/// triangular solves and matmul (vectorised for the machine it runs on).
+const SOLVE_KERNEL_MIN_ENTRIES: usize = 512;
 
 /// Why a numeric factorisation was refused.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -386,6 +391,13 @@ impl FrontalLu {
         Ok(())
     }
 
+    /// The next factorisation eliminates every supernode, keeping nothing of the last one.
+    pub fn forget(&mut self) {
+        if let Some(r) = self.refactor.as_mut() {
+            r.invalidate();
+        }
+    }
+
     /// Share of the elimination work that partial refactorisation kept from earlier factorisations, over
     /// all factorisations so far (`None`: the contribution blocks are not kept, everything is eliminated).
     pub fn kept_share(&self) -> Option<f64> {
@@ -590,6 +602,22 @@ impl FrontalLu {
             *dst = x[b + src as usize];
         }
         x[b..e].copy_from_slice(block);
+        let below = &mut below[..p];
+        if m * k >= SOLVE_KERNEL_MIN_ENTRIES {
+            // faer's dense kernels: x_b ← L11⁻¹ x_b, below = L21 x_b
+            let l = MatRef::from_column_major_slice_with_stride(panel, m, k, m);
+            let mut xb = MatMut::from_row_major_slice_mut(x[b..e].as_flattened_mut(), k, NC);
+            solve_unit_lower_triangular_in_place(l.get(..k, ..), xb.as_mut(), Par::Seq);
+            matmul(
+                MatMut::from_row_major_slice_mut(below.as_flattened_mut(), p, NC),
+                Accum::Replace,
+                l.get(k.., ..),
+                xb.as_ref(),
+                1.0,
+                Par::Seq,
+            );
+            return below;
+        }
         for j in 0..k {
             let xj = x[b + j];
             if xj.iter().all(|&v| v == 0.0) {
@@ -602,7 +630,6 @@ impl FrontalLu {
                 }
             }
         }
-        let below = &mut below[..p];
         below.fill([0.0; NC]);
         for j in 0..k {
             let xj = x[b + j];
@@ -634,6 +661,21 @@ impl FrontalLu {
         let below = &mut below[..rows.len()];
         for (t, &r) in below.iter_mut().zip(rows) {
             *t = x[r as usize];
+        }
+        if m * k >= SOLVE_KERNEL_MIN_ENTRIES {
+            // faer's dense kernels: x_b ← U11⁻¹ (x_b − U12 below)
+            let mut xb = MatMut::from_row_major_slice_mut(x[b..e].as_flattened_mut(), k, NC);
+            matmul(
+                xb.as_mut(),
+                Accum::Add,
+                MatRef::from_column_major_slice(u12, k, rows.len()),
+                MatRef::from_row_major_slice(below.as_flattened(), rows.len(), NC),
+                -1.0,
+                Par::Seq,
+            );
+            let u = MatRef::from_column_major_slice_with_stride(panel, m, k, m);
+            solve_upper_triangular_in_place(u.get(..k, ..), xb, Par::Seq);
+            return;
         }
         let block = &mut x[b..e];
         for (a, xr) in below.iter().enumerate() {

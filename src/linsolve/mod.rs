@@ -394,17 +394,26 @@ impl LuSolver {
 
     /// Numeric factorisation of the matrix with values `vals` (same order as the pattern's entries). Values
     /// bit-identical to those of the last successful factorisation keep it (an elastic tangent, or any
-    /// tangent before the first inelastic point, is refactorised only once).
+    /// tangent before the first inelastic point, is refactorised only once); otherwise the multifrontal
+    /// LU eliminates again only what changed (`linsolve::partial`).
     pub fn factorize(&mut self, vals: &[f64]) -> Result<(), SolveError> {
         if self.factorised.is_some() && vals == self.last_values.as_slice() {
             self.reused += 1;
             return Ok(());
         }
-        self.refactorize(vals)
+        self.numeric(vals)
     }
 
-    /// Numeric factorisation of `vals`, always (see [`Self::factorize`]).
+    /// Numeric factorisation of `vals`, always and whole: nothing kept from an earlier one (what
+    /// `czfem bench` times).
     pub fn refactorize(&mut self, vals: &[f64]) -> Result<(), SolveError> {
+        if let Some(frontal) = self.frontal.as_mut() {
+            frontal.forget();
+        }
+        self.numeric(vals)
+    }
+
+    fn numeric(&mut self, vals: &[f64]) -> Result<(), SolveError> {
         if vals.len() != self.pattern.nnz() {
             return Err(SolveError::Pattern(format!(
                 "{} values for a pattern of {} entries",
