@@ -303,6 +303,7 @@ impl FrontalLu {
             .try_reserve_exact(total)
             .map_err(|_| SolveError::Symbolic("out of memory for the LU factors".into()))?;
         values.resize(total, 0.0);
+        let refactor = keep.then(|| Refactor::new(owners(pattern.nnz(), &assembly_ptr, &assembly)));
         Ok(FrontalLu {
             plan: Plan {
                 n,
@@ -332,7 +333,7 @@ impl FrontalLu {
             row_perm: vec![0; total_perm],
             lanes,
             factorised: false,
-            refactor: keep.then(Refactor::default),
+            refactor,
         })
     }
 
@@ -369,9 +370,6 @@ impl FrontalLu {
             Some(r) => r.mark(
                 vals,
                 &plan.postorder,
-                |s| {
-                    &plan.assembly[plan.assembly_ptr[s] as usize..plan.assembly_ptr[s + 1] as usize]
-                },
                 |s| {
                     &plan.children[plan.children_ptr[s] as usize..plan.children_ptr[s + 1] as usize]
                 },
@@ -716,6 +714,17 @@ impl Plan {
     fn n_rows(&self, s: usize) -> usize {
         (self.pattern_ptr[s + 1] - self.pattern_ptr[s]) as usize
     }
+}
+
+/// The supernode each of `n_values` values is assembled into (`assembly_ptr`, `assembly` of the plan).
+fn owners(n_values: usize, assembly_ptr: &[u32], assembly: &[(u32, u32)]) -> Vec<u32> {
+    let mut owner = vec![0u32; n_values];
+    for s in 0..assembly_ptr.len() - 1 {
+        for &(v, _) in &assembly[assembly_ptr[s] as usize..assembly_ptr[s + 1] as usize] {
+            owner[v as usize] = s as u32;
+        }
+    }
+    owner
 }
 
 /// The matrix a factorisation eliminates: its values (in the order of the pattern's entries) and the

@@ -9,8 +9,10 @@
 //! then the same to the bit as a full factorisation's; only the work differs.
 
 /// The values of the last successful factorisation and the dirty marks of the next one.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub(super) struct Refactor {
+    /// The supernode every value is assembled into.
+    owner: Vec<u32>,
     /// Values of the last successful factorisation (empty: none, everything is dirty).
     last: Vec<f64>,
     /// Per supernode: eliminate it again.
@@ -21,29 +23,41 @@ pub(super) struct Refactor {
 }
 
 impl Refactor {
-    /// Marks the supernodes to eliminate for `vals`: those listed in `postorder` (children before parents)
-    /// with an entry `entries(s)` (positions in `vals`) whose bits differ from the last factorisation's, and
-    /// every parent of a dirty supernode (`children(s)`). `flops(s)` is the work of eliminating `s`.
+    /// For a matrix whose value `v` is assembled into supernode `owner[v]` (nothing factorised yet).
+    pub(super) fn new(owner: Vec<u32>) -> Self {
+        Refactor {
+            owner,
+            last: Vec::new(),
+            dirty: Vec::new(),
+            kept_flops: 0.0,
+            all_flops: 0.0,
+        }
+    }
+
+    /// Marks the supernodes to eliminate for `vals`: the owners of the values whose bits differ from the
+    /// last factorisation's, and every ancestor of those, found through `postorder` (children before
+    /// parents) and `children(s)`. `flops(s)` is the work of eliminating `s`.
     pub(super) fn mark<'p>(
         &mut self,
         vals: &[f64],
         postorder: &[u32],
-        entries: impl Fn(usize) -> &'p [(u32, u32)],
         children: impl Fn(usize) -> &'p [u32],
         flops: impl Fn(usize) -> f64,
     ) -> &[bool] {
         let ns = postorder.len();
         self.dirty.clear();
-        self.dirty.resize(ns, self.last.len() != vals.len());
+        let first = self.last.len() != vals.len();
+        self.dirty.resize(ns, first);
+        if !first {
+            for ((v, l), &s) in vals.iter().zip(&self.last).zip(&self.owner) {
+                if v.to_bits() != l.to_bits() {
+                    self.dirty[s as usize] = true;
+                }
+            }
+        }
         for &s in postorder {
             let s = s as usize;
-            let changed = || {
-                entries(s)
-                    .iter()
-                    .any(|&(v, _)| vals[v as usize].to_bits() != self.last[v as usize].to_bits())
-            };
-            let dirty =
-                self.dirty[s] || children(s).iter().any(|&c| self.dirty[c as usize]) || changed();
+            let dirty = self.dirty[s] || children(s).iter().any(|&c| self.dirty[c as usize]);
             self.dirty[s] = dirty;
             let f = flops(s);
             self.all_flops += f;
@@ -80,23 +94,16 @@ impl Refactor {
 mod tests {
     use super::*;
 
-    /// A chain 0 → 2, 1 → 2, 2 → 3 (children before parents) with one entry per supernode.
+    /// A tree 0 → 2, 1 → 2, 2 → 3 (children before parents) with value `s` in supernode `s`.
     fn mark(r: &mut Refactor, vals: &[f64]) -> Vec<bool> {
-        let entries: Vec<Vec<(u32, u32)>> = (0..4).map(|s| vec![(s as u32, 0)]).collect();
         let children: Vec<Vec<u32>> = vec![vec![], vec![], vec![0, 1], vec![2]];
-        r.mark(
-            vals,
-            &[0, 1, 2, 3],
-            |s| entries[s].as_slice(),
-            |s| children[s].as_slice(),
-            |_| 1.0,
-        )
-        .to_vec()
+        r.mark(vals, &[0, 1, 2, 3], |s| children[s].as_slice(), |_| 1.0)
+            .to_vec()
     }
 
     #[test]
     fn a_changed_entry_marks_its_supernode_and_the_ancestors_only() {
-        let mut r = Refactor::default();
+        let mut r = Refactor::new(vec![0, 1, 2, 3]);
         let a = [1.0, 2.0, 3.0, 4.0];
         assert_eq!(mark(&mut r, &a), [true; 4], "nothing factorised yet");
         r.commit(&a);
