@@ -156,6 +156,8 @@ struct Plan {
     k_max: usize,
     /// Flops of one numeric factorisation ([`front_flops`] summed).
     flops: f64,
+    /// Every contribution block has a place of its own (`block_at`), kept between factorisations.
+    blocks_kept: bool,
 }
 
 /// One lane of the numeric factorisation: a run of `Plan::order`, eliminated on one thread with its own
@@ -166,7 +168,8 @@ struct Lane {
     nodes: Range<usize>,
     values: Range<usize>,
     perms: Range<usize>,
-    /// Workspace for a front's trailing block F22 (`p²` of the lane's largest front).
+    /// Workspace for a front's trailing block F22 (`p²` of the lane's largest front; empty when the blocks
+    /// are kept, each written in its own place).
     front: Vec<f64>,
     dense: DenseScratch,
     /// Contribution blocks of the lane's supernodes, each at its `Plan::block_at` (a stack: a block is
@@ -293,7 +296,8 @@ impl FrontalLu {
                 nodes,
                 values,
                 perms,
-                front: vec![0.0; lane_rows[l] * lane_rows[l]],
+                // (unused when the blocks are kept: each is its own front's F22)
+                front: vec![0.0; if keep { 0 } else { lane_rows[l] * lane_rows[l] }],
                 dense: DenseScratch::new(k_max)?,
                 stack: vec![0.0; stack_len[l]],
             });
@@ -328,6 +332,7 @@ impl FrontalLu {
                 front_rows,
                 k_max,
                 flops: flops.iter().sum(),
+                blocks_kept: keep,
             },
             values,
             row_perm: vec![0; total_perm],
@@ -777,6 +782,14 @@ fn eliminate_lane(
             factor[off as usize] += vals[v as usize];
         }
         let (panel, u12) = factor.split_at_mut(m * k);
+        // With the blocks kept, every block has a place of its own, after its descendants' in the lane's
+        // stack: the Schur product is written there directly (a stack's top is still being read).
+        let start = plan.block_at[s];
+        let (lane_blocks, own): (&mut [f64], &mut [f64]) = if plan.blocks_kept {
+            stack.split_at_mut(start)
+        } else {
+            (&mut stack[..], &mut [])
+        };
         let kids = &plan.children[plan.children_ptr[s] as usize..plan.children_ptr[s + 1] as usize];
         // Each child's (slots in this front, how many fall in this block, contribution block, size).
         let child_blocks = || {
@@ -785,7 +798,7 @@ fn eliminate_lane(
                 let pc = plan.n_rows(c);
                 let lane_c = plan.lane_of[c] as usize;
                 let home: &[f64] = if lane_c == id {
-                    stack
+                    lane_blocks
                 } else {
                     &done[lane_c].stack
                 };
@@ -819,7 +832,11 @@ fn eliminate_lane(
             }
         }
 
-        let f22 = &mut front[..p * p];
+        let f22 = if plan.blocks_kept {
+            &mut own[..p * p]
+        } else {
+            &mut front[..p * p]
+        };
         let perm_at = plan.perm_ptr[s] as usize - perm_range.start;
         eliminate(
             panel,
@@ -841,8 +858,9 @@ fn eliminate_lane(
                 }
             }
         }
-        let start = plan.block_at[s];
-        stack[start..start + p * p].copy_from_slice(f22);
+        if !plan.blocks_kept {
+            lane_blocks[start..start + p * p].copy_from_slice(f22);
+        }
     }
     Ok(())
 }
