@@ -118,14 +118,17 @@ pub fn final_report(s: &Summary, out_dir: &Path) -> String {
         "  energy      W = {:.4e} J, stored {:.4e} J, dissipated {:.4e} J, imbalance {:.2e} (max {:.2e})",
         s.external_work_J, s.stored_J, s.dissipated_J, s.energy_imbalance_rel, s.energy_imbalance_max_rel
     );
+    // the share partial refactorisation kept, when the multifrontal LU kept any
+    let kept = match s.solver.factor_work_kept {
+        k if k > 0.0 => format!(", {:.0} % of its elimination kept", 100.0 * k),
+        _ => String::new(),
+    };
     let _ = write!(
         t,
-        "  time        {:.2} s wall ({:.2} s assembly + law, {:.2} s factorisation, {:.0} % of its \
-         elimination kept); output in {}",
+        "  time        {:.2} s wall ({:.2} s assembly + law, {:.2} s factorisation{kept}); output in {}",
         s.wall_s,
         s.solver.assembly_s,
         s.solver.factorisation_s,
-        100.0 * s.solver.factor_work_kept,
         out_dir.display()
     );
     for w in &s.warnings {
