@@ -15,7 +15,8 @@
 //! - [`element`]: element kernels: the constant-strain triangle and the zero-thickness interface.
 //! - [`model`]: the discrete model: DOF map, platens, loads, monitors and the law of every interface.
 //! - [`assembly`]: the tangent stiffness, internal force and energies of a model.
-//! - [`linsolve`]: sparse direct solvers: faer's Cholesky and LU, and the multifrontal LU.
+//! - [`linsolve`]: sparse direct solvers: faer's Cholesky and LU, and the multifrontal LU (its solves in
+//!   `frontal::solve`, partial refactorisation in `partial`), the fill-reducing orderings.
 //! - [`solver`]: Newton iterations, path-following constraints and the step loop.
 //! - [`cracks`]: crack classification of interface states.
 //! - [`output`]: VTU/PVD, CSV, figures, summary and report writers.
