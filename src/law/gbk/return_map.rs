@@ -14,7 +14,9 @@
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 use super::params::GbkParams;
-use super::surface::{surface_sigma, yield_value, Flow, Strength, OPEN_RAMP, OPEN_RAMP_SHIFT};
+use super::surface::{
+    hypot, surface_sigma, yield_value, Flow, Strength, OPEN_RAMP, OPEN_RAMP_SHIFT,
+};
 
 /// Which return was taken.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -202,7 +204,7 @@ fn apex_corner(p: &GbkParams, inp: &ReturnInput) -> Option<Returned> {
     let (sig_tr, tau_tr) = (inp.t_tr.x, inp.t_tr.y);
     let ste_n = p.strength(inp.kappa_n).ste;
     // Φ(hi) ≥ hi/2 > 0 since |x| ≤ hypot((|σ_tr| + σt_e(κ_n))/k_n, τ_tr/k_s) = hi/2
-    let hi = 2.0 * ((sig_tr.abs() + ste_n) / p.kn).hypot(tau_tr / p.ks);
+    let hi = 2.0 * hypot((sig_tr.abs() + ste_n) / p.kn, tau_tr / p.ks);
     if hi.is_nan() || hi <= 0.0 {
         return None;
     }
@@ -272,7 +274,7 @@ fn open_corner(p: &GbkParams, inp: &ReturnInput, s: f64) -> Option<Returned> {
     };
     let phi = |dlam: f64| dlam - x_of(dlam).0.norm();
     // Φ(hi) ≥ hi/2 > 0: |x| ≤ hypot(x_n, (w_tr + τ0(κ_n))/k_s) = hi/2
-    let hi = 2.0 * xn.hypot((w_tr + tau0_n) / p.ks);
+    let hi = 2.0 * hypot(xn, (w_tr + tau0_n) / p.ks);
     if hi.is_nan() || hi <= 0.0 {
         return None;
     }
@@ -360,7 +362,7 @@ fn eval_smooth(p: &GbkParams, inp: &ReturnInput, flow: Flow, x: &Vector3<f64>) -
     let kappa = inp.kappa_n + dlam;
     let st = p.strength(kappa);
     let gm = p.gamma(sigma, kappa, flow);
-    let r_ = w.hypot(st.a);
+    let r_ = hypot(w, st.a);
     if r_.is_nan() || r_ <= 0.0 {
         return None;
     }
@@ -369,7 +371,7 @@ fn eval_smooth(p: &GbkParams, inp: &ReturnInput, flow: Flow, x: &Vector3<f64>) -
     let dq_dw = ar * ar / r_;
     let dq_dk = -q * ar * st.da / r_;
     let gmu = gm.g * p.mu;
-    let mn = gmu.hypot(q);
+    let mn = hypot(gmu, q);
     if mn.is_nan() || mn <= 0.0 {
         return None;
     }
@@ -564,11 +566,11 @@ fn surface_point(
     flow: Flow,
 ) -> (f64, f64, f64, f64) {
     let dir = |w: f64| {
-        let r_ = w.hypot(st.a);
+        let r_ = hypot(w, st.a);
         let sigma = surface_sigma(w, st);
         let q = if r_ > 0.0 { w / r_ } else { 1.0 };
         let gmu = p.gamma(sigma, kappa, flow).g * p.mu;
-        let mn = gmu.hypot(q);
+        let mn = hypot(gmu, q);
         if mn > 0.0 {
             (sigma, gmu / mn, q / mn)
         } else {

@@ -233,12 +233,25 @@ impl GbkParams {
     }
 }
 
+/// `√(x² + y²)`: the plain formula where `x² + y²` is a normal number (within an ulp or two of libm's
+/// `hypot`, at a fraction of its cost: the return mapping evaluates it at every iteration of every point),
+/// `hypot`'s scaled evaluation where the squares would overflow or underflow.
+#[inline]
+pub(crate) fn hypot(x: f64, y: f64) -> f64 {
+    let s = x * x + y * y;
+    if s.is_finite() && s >= f64::MIN_POSITIVE {
+        s.sqrt()
+    } else {
+        x.hypot(y)
+    }
+}
+
 /// `F(t, κ)` with the strengths already evaluated (Pa).
 ///
 /// Evaluated as `τ²/(R + a) + μ(σ − σt_e)` with `R = hypot(τ, a)`: identical to `R − (c − μσ)` but free of the
 /// cancellation of `R − c` near the apex when `σt_e ≪ c`.
 pub(crate) fn yield_value(sigma: f64, tau: f64, s: &Strength) -> f64 {
-    let r = tau.hypot(s.a);
+    let r = hypot(tau, s.a);
     let lift = if r + s.a > 0.0 {
         tau * tau / (r + s.a)
     } else {
@@ -249,7 +262,7 @@ pub(crate) fn yield_value(sigma: f64, tau: f64, s: &Strength) -> f64 {
 
 /// σ on the surface at shear magnitude `w`: `σt_e − w²/(μ(R + a))` (= `(c − R)/μ` without cancellation).
 pub(crate) fn surface_sigma(w: f64, s: &Strength) -> f64 {
-    let r = w.hypot(s.a);
+    let r = hypot(w, s.a);
     if r + s.a > 0.0 {
         s.ste - w * w / (s.mu * (r + s.a))
     } else {
@@ -260,6 +273,26 @@ pub(crate) fn surface_sigma(w: f64, s: &Strength) -> f64 {
 #[cfg(test)]
 mod tests {
     use crate::law::gbk::GbkParams;
+
+    #[test]
+    fn hypot_agrees_with_libm_and_does_not_overflow() {
+        // within two ulps over twenty decades of scale and every ratio of the two
+        let mut x = 1.0e-9f64;
+        while x < 1.0e11 {
+            for r in [0.0, 1e-12, 1e-3, 0.3, 1.0, 7.0, 1e5] {
+                let (h, l) = (super::hypot(x, r * x), x.hypot(r * x));
+                assert!((h - l).abs() <= 2.0 * f64::EPSILON * l, "{x} {r}: {h} {l}");
+                assert_eq!(super::hypot(-x, r * x), h);
+            }
+            x *= 3.7;
+        }
+        // where the squares overflow or underflow: libm's scaled evaluation
+        assert_eq!(super::hypot(1e200, 1e200), 1e200f64.hypot(1e200));
+        assert_eq!(super::hypot(3e-200, 4e-200), 3e-200f64.hypot(4e-200));
+        assert_eq!(super::hypot(0.0, 0.0), 0.0);
+        assert!(super::hypot(f64::NAN, 1.0).is_nan());
+        assert_eq!(super::hypot(f64::INFINITY, 1.0), f64::INFINITY);
+    }
     use crate::law::softening::Softening;
     use crate::law::spec::CohesiveSpec;
 
