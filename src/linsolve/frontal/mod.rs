@@ -23,10 +23,17 @@
 //! solve of the top first, then of the lanes side by side. Every entry sees the same operations in the
 //! same order, so the solution is the same to the bit as well.
 //!
+//! Partial refactorisation ([`super::partial`]): where the memory allows, every contribution block keeps
+//! its own place, so that a refactorisation eliminates again only the supernodes whose entries, or whose
+//! descendants' entries, changed, and keeps the rest of the factor (the same to the bit).
+//!
 //! Unknowns and equations keep the pattern's numbering outside this module; inside, everything is in the
 //! fill-reducing order `new = perm_inv[old]`.
 
+mod solve;
+
 use super::ordering::{faer_ordering, Order};
+use super::partial::Refactor;
 use super::{Pattern, SolveError};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::lu::partial_pivoting::factor::{lu_in_place, lu_in_place_scratch};
@@ -66,7 +73,41 @@ pub struct FrontalLu {
     /// last the supernodes above them afterwards (one lane only when a split does not pay).
     lanes: Vec<Lane>,
     factorised: bool,
+    /// Partial refactorisation ([`super::partial`]): present when every contribution block is kept.
+    refactor: Option<Refactor>,
 }
+
+/// Parameters of the symbolic analysis ([`FrontalLu::with_options`]).
+#[derive(Clone, Copy, Debug)]
+struct Options<'a> {
+    /// faer's supernode relaxation (`relax: None` keeps the fundamental supernodes, which the tests use
+    /// to control where a pivot lies).
+    supernodal_params: SymbolicSupernodalParams<'a>,
+    /// Parallel lanes wanted, and the least work (flops) for which they are used.
+    max_lanes: usize,
+    min_parallel_flops: f64,
+    /// Every contribution block is kept between factorisations (partial refactorisation) when all of
+    /// them together take at most this share of the factor's entries; else they share a stack.
+    keep_blocks_max_share: f64,
+}
+
+impl Default for Options<'_> {
+    fn default() -> Self {
+        Options {
+            supernodal_params: SymbolicSupernodalParams::default(),
+            max_lanes: rayon::current_num_threads(),
+            min_parallel_flops: PARALLEL_ELIMINATION_MIN_FLOPS,
+            keep_blocks_max_share: KEEP_BLOCKS_MAX_SHARE,
+        }
+    }
+}
+
+/// Partial refactorisation keeps every contribution block when they take at most this share of the
+/// factor's entries and at most [`KEEP_BLOCKS_MAX_ENTRIES`] (more memory for less work; on the default disc
+/// the blocks are 1.5 times the factor, 35 MB, at h = 0.5 mm 2.3 times, 216 MB: docs/benchmark.md).
+pub const KEEP_BLOCKS_MAX_SHARE: f64 = 3.0;
+/// Entries (8 bytes each) the kept contribution blocks may take at most: 1 GiB.
+pub const KEEP_BLOCKS_MAX_ENTRIES: usize = 1 << 27;
 
 /// What the symbolic analysis fixes: ordering, supernodes, tree, assembly maps, storage layout.
 struct Plan {
@@ -112,6 +153,8 @@ struct Plan {
     k_max: usize,
     /// Flops of one numeric factorisation ([`front_flops`] summed).
     flops: f64,
+    /// Every contribution block has a place of its own (`block_at`), kept between factorisations.
+    blocks_kept: bool,
 }
 
 /// One lane of the numeric factorisation: a run of `Plan::order`, eliminated on one thread with its own
@@ -122,7 +165,8 @@ struct Lane {
     nodes: Range<usize>,
     values: Range<usize>,
     perms: Range<usize>,
-    /// Workspace for a front's trailing block F22 (`p²` of the lane's largest front).
+    /// Workspace for a front's trailing block F22 (`p²` of the lane's largest front; empty when the blocks
+    /// are kept, each written in its own place).
     front: Vec<f64>,
     dense: DenseScratch,
     /// Contribution blocks of the lane's supernodes, each at its `Plan::block_at` (a stack: a block is
@@ -151,27 +195,22 @@ impl FrontalLu {
         transpose: &[u32],
         order: Option<&Order>,
     ) -> Result<Self, SolveError> {
-        Self::with_options(
-            pattern,
-            transpose,
-            order,
-            SymbolicSupernodalParams::default(),
-            rayon::current_num_threads(),
-            PARALLEL_ELIMINATION_MIN_FLOPS,
-        )
+        Self::with_options(pattern, transpose, order, Options::default())
     }
 
-    /// [`Self::new`] with faer's supernode relaxation parameters (`relax: None` keeps the fundamental
-    /// supernodes, which the tests use to control where a pivot lies), the number of parallel lanes wanted
-    /// and the least work for which they are used.
+    /// [`Self::new`] with the [`Options`] of the analysis.
     fn with_options(
         pattern: &Pattern,
         transpose: &[u32],
         order: Option<&Order>,
-        supernodal_params: SymbolicSupernodalParams<'_>,
-        max_lanes: usize,
-        min_parallel_flops: f64,
+        options: Options<'_>,
     ) -> Result<Self, SolveError> {
+        let Options {
+            supernodal_params,
+            max_lanes,
+            min_parallel_flops,
+            keep_blocks_max_share,
+        } = options;
         let n = pattern.n;
         if transpose.len() != pattern.nnz() {
             return Err(SolveError::Pattern(
@@ -215,6 +254,8 @@ impl FrontalLu {
             factor_ptr,
             perm_ptr,
             block_at,
+            kept_at,
+            kept_len,
             k_max,
             stack_peak,
             lane_rows,
@@ -225,6 +266,15 @@ impl FrontalLu {
         } = layout(
             pattern, transpose, &sn, &children, &order, &lane_of, n_lanes,
         )?;
+        // Every contribution block kept for partial refactorisations, if they fit in the share allowed.
+        let kept = kept_len.iter().sum::<usize>();
+        let keep =
+            kept as f64 <= keep_blocks_max_share * total as f64 && kept <= KEEP_BLOCKS_MAX_ENTRIES;
+        let (block_at, stack_len) = if keep {
+            (kept_at, kept_len)
+        } else {
+            (block_at, stack_peak)
+        };
         let mut children_ptr = Vec::with_capacity(ns + 1);
         let mut children_flat = Vec::with_capacity(ns);
         children_ptr.push(0u32);
@@ -243,9 +293,10 @@ impl FrontalLu {
                 nodes,
                 values,
                 perms,
-                front: vec![0.0; lane_rows[l] * lane_rows[l]],
+                // (unused when the blocks are kept: each is its own front's F22)
+                front: vec![0.0; if keep { 0 } else { lane_rows[l] * lane_rows[l] }],
                 dense: DenseScratch::new(k_max)?,
-                stack: vec![0.0; stack_peak[l]],
+                stack: vec![0.0; stack_len[l]],
             });
         }
         let mut values = Vec::new();
@@ -253,6 +304,7 @@ impl FrontalLu {
             .try_reserve_exact(total)
             .map_err(|_| SolveError::Symbolic("out of memory for the LU factors".into()))?;
         values.resize(total, 0.0);
+        let refactor = keep.then(|| Refactor::new(owners(pattern.nnz(), &assembly_ptr, &assembly)));
         Ok(FrontalLu {
             plan: Plan {
                 n,
@@ -277,11 +329,13 @@ impl FrontalLu {
                 front_rows,
                 k_max,
                 flops: flops.iter().sum(),
+                blocks_kept: keep,
             },
             values,
             row_perm: vec![0; total_perm],
             lanes,
             factorised: false,
+            refactor,
         })
     }
 
@@ -309,9 +363,58 @@ impl FrontalLu {
             values,
             row_perm,
             lanes,
+            refactor,
             ..
         } = self;
         let plan = &*plan;
+        // With partial refactorisation only the dirty supernodes are eliminated (none skipped: empty).
+        let dirty: &[bool] = match refactor.as_mut() {
+            Some(r) => r.mark(
+                vals,
+                &plan.postorder,
+                |s| {
+                    &plan.children[plan.children_ptr[s] as usize..plan.children_ptr[s + 1] as usize]
+                },
+                |s| front_flops((plan.end[s] - plan.begin[s]) as usize, plan.n_rows(s)),
+            ),
+            None => &[],
+        };
+        let result = Self::eliminate_lanes(plan, values, row_perm, lanes, vals, dirty);
+        if let Some(r) = refactor.as_mut() {
+            match result {
+                Ok(()) => r.commit(vals),
+                Err(_) => r.invalidate(),
+            }
+        }
+        result?;
+        self.factorised = true;
+        Ok(())
+    }
+
+    /// The next factorisation eliminates every supernode, keeping nothing of the last one.
+    pub fn forget(&mut self) {
+        if let Some(r) = self.refactor.as_mut() {
+            r.invalidate();
+        }
+    }
+
+    /// Share of the elimination work that partial refactorisation kept from earlier factorisations, over
+    /// all factorisations so far (`None`: the contribution blocks are not kept, everything is eliminated).
+    pub fn kept_share(&self) -> Option<f64> {
+        self.refactor.as_ref().map(Refactor::kept_share)
+    }
+
+    /// The lanes of whole subtrees side by side on rayon's threads, then the last lane; only the supernodes
+    /// marked in `dirty` (all if it is empty).
+    fn eliminate_lanes(
+        plan: &Plan,
+        values: &mut [f64],
+        row_perm: &mut [u32],
+        lanes: &mut [Lane],
+        vals: &[f64],
+        dirty: &[bool],
+    ) -> Result<(), FrontalError> {
+        let input = Input { vals, dirty };
         let last = lanes.len() - 1;
         let (subtrees, top) = lanes.split_at_mut(last);
         let mut parts = Vec::with_capacity(subtrees.len());
@@ -326,7 +429,7 @@ impl FrontalLu {
             .par_iter_mut()
             .zip(parts)
             .enumerate()
-            .map(|(id, (lane, (v, p)))| eliminate_lane(plan, id, lane, v, p, vals, &[]))
+            .map(|(id, (lane, (v, p)))| eliminate_lane(plan, id, lane, v, p, input, &[]))
             .collect::<Result<Vec<()>, FrontalError>>()?;
         eliminate_lane(
             plan,
@@ -334,246 +437,9 @@ impl FrontalLu {
             &mut top[0],
             values_rest,
             perms_rest,
-            vals,
+            input,
             subtrees,
-        )?;
-        self.factorised = true;
-        Ok(())
-    }
-
-    /// Solves `A X = B` in place for `ncols` column-major right-hand sides (after a successful
-    /// [`Self::factorize`]). Columns are solved two at a time: the factor is read once per pair.
-    pub fn solve_in_place(&self, rhs: &mut [f64], ncols: usize) {
-        debug_assert!(self.factorised);
-        let n = self.plan.n;
-        let mut col = 0;
-        while col + 2 <= ncols {
-            self.solve_columns::<2>(&mut rhs[col * n..(col + 2) * n]);
-            col += 2;
-        }
-        if col < ncols {
-            self.solve_columns::<1>(&mut rhs[col * n..(col + 1) * n]);
-        }
-    }
-
-    /// Solves for `NC` column-major right-hand sides, interleaved while in the fill-reducing order. With
-    /// lanes, each lane's subtrees are solved side by side on a copy of `x` (see [`Self::forward_in_lanes`],
-    /// [`Self::backward_in_lanes`]); every entry gets the same operations in the same order as in the
-    /// one-lane postorder, so the solution is the same to the bit. With one lane the same two functions run
-    /// the postorder.
-    fn solve_columns<const NC: usize>(&self, rhs: &mut [f64]) {
-        let plan = &self.plan;
-        let n = plan.n;
-        let mut x = vec![[0.0; NC]; n];
-        for (new, &old) in plan.perm_fwd.iter().enumerate() {
-            for c in 0..NC {
-                x[new][c] = rhs[c * n + old as usize];
-            }
-        }
-        // With one lane there are no subtree lanes: the last lane is the whole postorder.
-        self.forward_in_lanes(&mut x);
-        self.backward_in_lanes(&mut x);
-        for (new, &old) in plan.perm_fwd.iter().enumerate() {
-            for c in 0..NC {
-                rhs[c * n + old as usize] = x[new][c];
-            }
-        }
-    }
-
-    /// `x ← L⁻¹ P x` by lanes: every subtree lane on its own copy of `x`, side by side, updating the rows of
-    /// its own subtrees at once and keeping its updates of the last lane's rows; then, in the one-lane
-    /// postorder, the kept updates are subtracted and the last lane's supernodes eliminated.
-    fn forward_in_lanes<const NC: usize>(&self, x: &mut [[f64; NC]]) {
-        let plan = &self.plan;
-        let last = (self.lanes.len() - 1) as u32;
-        let x0: &[[f64; NC]] = x;
-        // Every lane's copy of x and the updates it kept for the last lane's rows.
-        let parts = self.lanes[..last as usize]
-            .par_iter()
-            .enumerate()
-            .map(|(l, lane)| {
-                let mut xl = x0.to_vec();
-                let mut kept = Vec::new();
-                let mut scratch = vec![[0.0; NC]; plan.k_max];
-                let mut below = vec![[0.0; NC]; plan.front_rows];
-                for &s in &plan.order[lane.nodes.clone()] {
-                    let s = s as usize;
-                    let t = self.forward_node(s, &mut xl, &mut scratch, &mut below);
-                    for (t, &r) in t.iter().zip(plan.rows(s)) {
-                        if plan.column_lane[r as usize] as usize == l {
-                            subtract(&mut xl[r as usize], t);
-                        } else {
-                            kept.push(*t);
-                        }
-                    }
-                }
-                (xl, kept)
-            })
-            .collect::<Vec<_>>();
-        for (lane, (xl, _)) in self.lanes.iter().zip(&parts) {
-            self.copy_lane_blocks(lane, xl, x);
-        }
-        let mut cursor = vec![0usize; parts.len()];
-        let mut scratch = vec![[0.0; NC]; plan.k_max];
-        let mut below = vec![[0.0; NC]; plan.front_rows];
-        for &s in &plan.postorder {
-            let s = s as usize;
-            let l = plan.lane_of[s];
-            if l == last {
-                let t = self.forward_node(s, x, &mut scratch, &mut below);
-                for (t, &r) in t.iter().zip(plan.rows(s)) {
-                    subtract(&mut x[r as usize], t);
-                }
-            } else {
-                let (l, kept) = (l as usize, &parts[l as usize].1);
-                for &r in plan.rows(s) {
-                    if plan.column_lane[r as usize] == last {
-                        subtract(&mut x[r as usize], &kept[cursor[l]]);
-                        cursor[l] += 1;
-                    }
-                }
-            }
-        }
-    }
-
-    /// `x ← U⁻¹ x` by lanes: the last lane's supernodes first (reverse postorder; they need only each
-    /// other), then every subtree lane side by side on its own copy of `x`, its blocks copied back.
-    fn backward_in_lanes<const NC: usize>(&self, x: &mut [[f64; NC]]) {
-        let plan = &self.plan;
-        let last = self.lanes.len() - 1;
-        let mut below = vec![[0.0; NC]; plan.front_rows];
-        for &s in plan.order[self.lanes[last].nodes.clone()].iter().rev() {
-            self.backward_node(s as usize, x, &mut below);
-        }
-        let x0: &[[f64; NC]] = x;
-        let parts: Vec<Vec<[f64; NC]>> = self.lanes[..last]
-            .par_iter()
-            .map(|lane| {
-                let mut xl = x0.to_vec();
-                let mut below = vec![[0.0; NC]; plan.front_rows];
-                for &s in plan.order[lane.nodes.clone()].iter().rev() {
-                    self.backward_node(s as usize, &mut xl, &mut below);
-                }
-                xl
-            })
-            .collect();
-        for (lane, xl) in self.lanes.iter().zip(&parts) {
-            self.copy_lane_blocks(lane, xl, x);
-        }
-    }
-
-    /// Copies the blocks of `lane`'s supernodes from the lane's copy `from` of the solution into `to`.
-    fn copy_lane_blocks<const NC: usize>(
-        &self,
-        lane: &Lane,
-        from: &[[f64; NC]],
-        to: &mut [[f64; NC]],
-    ) {
-        let plan = &self.plan;
-        for &s in &plan.order[lane.nodes.clone()] {
-            let (b, e) = (
-                plan.begin[s as usize] as usize,
-                plan.end[s as usize] as usize,
-            );
-            to[b..e].copy_from_slice(&from[b..e]);
-        }
-    }
-
-    /// Forward elimination of supernode `s` (fill-reducing order): its block of `x` permuted and solved
-    /// with the unit `L11`; returns `L21 x_block`, the updates of the rows below it (`Plan::rows(s)`, in
-    /// that order), held in `below`. `scratch` holds a block.
-    fn forward_node<'b, const NC: usize>(
-        &self,
-        s: usize,
-        x: &mut [[f64; NC]],
-        scratch: &mut [[f64; NC]],
-        below: &'b mut [[f64; NC]],
-    ) -> &'b [[f64; NC]] {
-        let plan = &self.plan;
-        let (b, e) = (plan.begin[s] as usize, plan.end[s] as usize);
-        let k = e - b;
-        let p = plan.n_rows(s);
-        let m = k + p;
-        let panel = &self.values[plan.factor_ptr[s]..plan.factor_ptr[s] + m * k];
-        let perm = &self.row_perm[plan.perm_ptr[s] as usize..plan.perm_ptr[s] as usize + k];
-        let block = &mut scratch[..k];
-        for (dst, &src) in block.iter_mut().zip(perm) {
-            *dst = x[b + src as usize];
-        }
-        x[b..e].copy_from_slice(block);
-        for j in 0..k {
-            let xj = x[b + j];
-            if xj.iter().all(|&v| v == 0.0) {
-                continue;
-            }
-            let col = &panel[j * m..(j + 1) * m];
-            for i in j + 1..k {
-                for c in 0..NC {
-                    x[b + i][c] -= col[i] * xj[c];
-                }
-            }
-        }
-        let below = &mut below[..p];
-        below.fill([0.0; NC]);
-        for j in 0..k {
-            let xj = x[b + j];
-            for (t, &l) in below.iter_mut().zip(&panel[j * m + k..(j + 1) * m]) {
-                for c in 0..NC {
-                    t[c] += l * xj[c];
-                }
-            }
-        }
-        below
-    }
-
-    /// Backward substitution of supernode `s` (fill-reducing order): its block of `x` from the rows below it
-    /// (gathered into `below`) through `U12`, then `U11`.
-    fn backward_node<const NC: usize>(
-        &self,
-        s: usize,
-        x: &mut [[f64; NC]],
-        below: &mut [[f64; NC]],
-    ) {
-        let plan = &self.plan;
-        let (b, e) = (plan.begin[s] as usize, plan.end[s] as usize);
-        let k = e - b;
-        let rows = plan.rows(s);
-        let m = k + rows.len();
-        let off = plan.factor_ptr[s];
-        let panel = &self.values[off..off + m * k];
-        let u12 = &self.values[off + m * k..off + m * k + k * rows.len()];
-        let below = &mut below[..rows.len()];
-        for (t, &r) in below.iter_mut().zip(rows) {
-            *t = x[r as usize];
-        }
-        let block = &mut x[b..e];
-        for (a, xr) in below.iter().enumerate() {
-            for (xi, &u) in block.iter_mut().zip(&u12[a * k..(a + 1) * k]) {
-                for c in 0..NC {
-                    xi[c] -= u * xr[c];
-                }
-            }
-        }
-        for j in (0..k).rev() {
-            let d = panel[j * m + j];
-            let mut xj = x[b + j];
-            for v in &mut xj {
-                *v /= d;
-            }
-            x[b + j] = xj;
-            for i in 0..j {
-                for c in 0..NC {
-                    x[b + i][c] -= panel[j * m + i] * xj[c];
-                }
-            }
-        }
-    }
-}
-
-/// `x ← x − t`, component by component.
-fn subtract<const NC: usize>(x: &mut [f64; NC], t: &[f64; NC]) {
-    for c in 0..NC {
-        x[c] -= t[c];
+        )
     }
 }
 
@@ -587,6 +453,25 @@ impl Plan {
     }
 }
 
+/// The supernode each of `n_values` values is assembled into (`assembly_ptr`, `assembly` of the plan).
+fn owners(n_values: usize, assembly_ptr: &[u32], assembly: &[(u32, u32)]) -> Vec<u32> {
+    let mut owner = vec![0u32; n_values];
+    for s in 0..assembly_ptr.len() - 1 {
+        for &(v, _) in &assembly[assembly_ptr[s] as usize..assembly_ptr[s + 1] as usize] {
+            owner[v as usize] = s as u32;
+        }
+    }
+    owner
+}
+
+/// The matrix a factorisation eliminates: its values (in the order of the pattern's entries) and the
+/// supernodes to eliminate ([`super::partial`]; empty: all).
+#[derive(Clone, Copy)]
+struct Input<'a> {
+    vals: &'a [f64],
+    dirty: &'a [bool],
+}
+
 /// Eliminates the supernodes of lane `id` in elimination order. Each front is assembled from the original
 /// entries and its children's contribution blocks (from this lane's stack, or from a lane of `done` for the
 /// roots of their subtrees), factorised where its factor is stored (`values` and `row_perm` being this
@@ -597,9 +482,10 @@ fn eliminate_lane(
     lane: &mut Lane,
     values: &mut [f64],
     row_perm: &mut [u32],
-    vals: &[f64],
+    input: Input<'_>,
     done: &[Lane],
 ) -> Result<(), FrontalError> {
+    let Input { vals, dirty } = input;
     let Lane {
         nodes,
         values: value_range,
@@ -610,6 +496,9 @@ fn eliminate_lane(
     } = lane;
     for &s in &plan.order[nodes.clone()] {
         let s = s as usize;
+        if !dirty.is_empty() && !dirty[s] {
+            continue; // its factor and contribution block are those of the last factorisation
+        }
         let (b, e) = (plan.begin[s] as usize, plan.end[s] as usize);
         let k = e - b;
         let p = plan.n_rows(s);
@@ -625,6 +514,14 @@ fn eliminate_lane(
             factor[off as usize] += vals[v as usize];
         }
         let (panel, u12) = factor.split_at_mut(m * k);
+        // With the blocks kept, every block has a place of its own, after its descendants' in the lane's
+        // stack: the Schur product is written there directly (a stack's top is still being read).
+        let start = plan.block_at[s];
+        let (lane_blocks, own): (&mut [f64], &mut [f64]) = if plan.blocks_kept {
+            stack.split_at_mut(start)
+        } else {
+            (&mut stack[..], &mut [])
+        };
         let kids = &plan.children[plan.children_ptr[s] as usize..plan.children_ptr[s + 1] as usize];
         // Each child's (slots in this front, how many fall in this block, contribution block, size).
         let child_blocks = || {
@@ -633,7 +530,7 @@ fn eliminate_lane(
                 let pc = plan.n_rows(c);
                 let lane_c = plan.lane_of[c] as usize;
                 let home: &[f64] = if lane_c == id {
-                    stack
+                    lane_blocks
                 } else {
                     &done[lane_c].stack
                 };
@@ -667,7 +564,11 @@ fn eliminate_lane(
             }
         }
 
-        let f22 = &mut front[..p * p];
+        let f22 = if plan.blocks_kept {
+            &mut own[..p * p]
+        } else {
+            &mut front[..p * p]
+        };
         let perm_at = plan.perm_ptr[s] as usize - perm_range.start;
         eliminate(
             panel,
@@ -689,8 +590,9 @@ fn eliminate_lane(
                 }
             }
         }
-        let start = plan.block_at[s];
-        stack[start..start + p * p].copy_from_slice(f22);
+        if !plan.blocks_kept {
+            lane_blocks[start..start + p * p].copy_from_slice(f22);
+        }
     }
     Ok(())
 }
@@ -796,6 +698,10 @@ struct Layout {
     factor_ptr: Vec<usize>,
     perm_ptr: Vec<u32>,
     block_at: Vec<usize>,
+    /// Where every supernode's contribution block lies when all are kept (none overwritten), and the
+    /// length of each lane's blocks then.
+    kept_at: Vec<usize>,
+    kept_len: Vec<usize>,
     k_max: usize,
     /// Per lane: peak stack length, largest rows below a block, length of the factor and of the row
     /// permutations.
@@ -828,6 +734,8 @@ fn layout(
     let mut factor_ptr = vec![0usize; ns];
     let mut perm_ptr = vec![0u32; ns];
     let mut block_at = vec![0usize; ns];
+    let mut kept_at = vec![0usize; ns];
+    let mut kept_len = vec![0usize; n_lanes];
     let mut k_max = 0usize;
     let mut stack_len = vec![0usize; n_lanes];
     let mut stack_peak = vec![0usize; n_lanes];
@@ -908,6 +816,8 @@ fn layout(
         k_max = k_max.max(k);
         lane_rows[lane] = lane_rows[lane].max(m - k);
         block_at[s] = stack_len[lane];
+        kept_at[s] = kept_len[lane];
+        kept_len[lane] += (m - k).pow(2);
         stack_len[lane] += (m - k).pow(2);
         stack_peak[lane] = stack_peak[lane].max(stack_len[lane]);
     }
@@ -923,6 +833,8 @@ fn layout(
         factor_ptr,
         perm_ptr,
         block_at,
+        kept_at,
+        kept_len,
         k_max,
         stack_peak,
         lane_rows,
@@ -1540,7 +1452,8 @@ mod tests {
         }
         let t = transpose_positions(&p);
         let unrelaxed = SymbolicSupernodalParams { relax: None };
-        let f = FrontalLu::with_options(&p, &t, None, unrelaxed, 1, f64::INFINITY).unwrap();
+        let f =
+            FrontalLu::with_options(&p, &t, None, options(unrelaxed, 1, f64::INFINITY)).unwrap();
         (p, v, f)
     }
 
@@ -1611,10 +1524,95 @@ mod tests {
         }
     }
 
+    /// The analysis options of the tests: supernodes, lanes, least work for lanes; contribution blocks kept.
+    fn options(
+        supernodal_params: SymbolicSupernodalParams<'_>,
+        max_lanes: usize,
+        min_parallel_flops: f64,
+    ) -> Options<'_> {
+        Options {
+            supernodal_params,
+            max_lanes,
+            min_parallel_flops,
+            keep_blocks_max_share: f64::INFINITY,
+        }
+    }
+
+    /// `v` with the entries of columns `cols` scaled by 1.5 (a local change of the tangent, as a softening
+    /// interface makes).
+    fn changed_in(p: &Pattern, v: &[f64], cols: Range<usize>) -> Vec<f64> {
+        let mut w = v.to_vec();
+        for col in cols {
+            for q in p.col_ptr[col] as usize..p.col_ptr[col + 1] as usize {
+                w[q] *= 1.5;
+            }
+        }
+        w
+    }
+
+    #[test]
+    fn a_partial_refactorisation_gives_the_full_factorisation_to_the_bit() {
+        // One lane and three; each factorises A, then B (A changed at a corner: only the supernodes on the
+        // corner's path to the root are eliminated again), and is compared with a fresh factorisation of B,
+        // and with one whose blocks share a stack (nothing kept, everything eliminated).
+        let (p, v, t) = grid(40, 1.0);
+        let w = changed_in(&p, &v, 0..2); // node (0, 0)
+        for lanes in [1, 2] {
+            let opts = options(Default::default(), lanes, 0.0);
+            let mut partial = FrontalLu::with_options(&p, &t, None, opts).unwrap();
+            partial.factorize(&v).unwrap();
+            assert_eq!(
+                partial.kept_share(),
+                Some(0.0),
+                "the first elimination keeps nothing"
+            );
+            partial.factorize(&w).unwrap();
+            let kept = partial.kept_share().unwrap();
+            assert!(kept > 0.1 && kept < 0.5, "kept share {kept} over the two");
+            let mut fresh = FrontalLu::with_options(&p, &t, None, opts).unwrap();
+            fresh.factorize(&w).unwrap();
+            let stack_opts = Options {
+                keep_blocks_max_share: 0.0,
+                ..opts
+            };
+            let mut stacked = FrontalLu::with_options(&p, &t, None, stack_opts).unwrap();
+            assert_eq!(stacked.kept_share(), None);
+            stacked.factorize(&w).unwrap();
+            assert!(partial.values == fresh.values && partial.row_perm == fresh.row_perm);
+            assert!(partial.values == stacked.values && partial.row_perm == stacked.row_perm);
+            let b = rhs(p.n, 2);
+            let (mut x, mut y) = (b.clone(), b.clone());
+            partial.solve_in_place(&mut x, 2);
+            stacked.solve_in_place(&mut y, 2);
+            assert!(x == y, "{lanes} lanes");
+            assert!(relative_residual(&p, &w, &x[..p.n], &b[..p.n]) < 1e-12);
+            // the same values again: nothing to eliminate
+            partial.factorize(&w).unwrap();
+            assert!(partial.kept_share().unwrap() > kept);
+            assert!(partial.values == fresh.values);
+        }
+    }
+
+    #[test]
+    fn a_refused_factorisation_leaves_the_next_one_complete() {
+        // A refused matrix stops the elimination part-way, at a corner, leaving that front with its values:
+        // the next factorisation (changed at the centre only, not at that corner) must not keep it.
+        let (p, good, mut f) = grid_with_weak_corners(12, 4.5);
+        let (_, refused, mut fresh) = grid_with_weak_corners(12, 0.0);
+        f.factorize(&good).unwrap();
+        assert!(f.factorize(&refused).is_err());
+        let centre = 6 * 12 + 6;
+        let w = changed_in(&p, &good, centre..centre + 1);
+        f.factorize(&w).unwrap();
+        fresh.factorize(&w).unwrap();
+        assert!(f.values == fresh.values && f.row_perm == fresh.row_perm);
+    }
+
     /// The multifrontal LU of `grid(m, 1.0)` with at most `lanes` lanes, split at any amount of work.
     fn grid_in_lanes(m: usize, lanes: usize) -> (Pattern, Vec<f64>, FrontalLu) {
         let (p, v, t) = grid(m, 1.0);
-        let f = FrontalLu::with_options(&p, &t, None, Default::default(), lanes, 0.0).unwrap();
+        let f =
+            FrontalLu::with_options(&p, &t, None, options(Default::default(), lanes, 0.0)).unwrap();
         (p, v, f)
     }
 
@@ -1730,7 +1728,7 @@ mod tests {
         let (p, v, mut serial) = grid_with_weak_corners(m, 0.0);
         let t = transpose_positions(&p);
         let unrelaxed = SymbolicSupernodalParams { relax: None };
-        let mut split = FrontalLu::with_options(&p, &t, None, unrelaxed, 2, 0.0).unwrap();
+        let mut split = FrontalLu::with_options(&p, &t, None, options(unrelaxed, 2, 0.0)).unwrap();
         assert_eq!(split.lanes(), 3);
         let corners = [0, m - 1, m * (m - 1), m * m - 1];
         for f in [&mut serial, &mut split] {
