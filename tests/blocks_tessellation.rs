@@ -296,6 +296,90 @@ fn trigon_and_voronoi_blocks_of_the_disc() {
     }
 }
 
+/// The jittered Trigon blocks (`[blocks] jitter`, default 0.3 d) of the rectangle and the disc, seed
+/// against seed and against the unjittered triangulation (`jitter = 0`).
+#[test]
+fn jittered_trigon_blocks_depend_on_their_seed() {
+    for (geo, d, h) in [
+        ("ucs_specimen.geo", 5e-3f64, 2.5e-3),
+        ("brazilian_disc.geo", 4e-3, 2e-3),
+    ] {
+        let trigon = |seed: u64, jitter: &str| {
+            build(&case(
+                geo,
+                &format!("type = \"trigon\"\nsize = {d:e}\nseed = {seed}\n{jitter}"),
+                h,
+            ))
+        };
+        let (a, again, b) = (trigon(1, ""), trigon(1, ""), trigon(2, ""));
+        let plain = trigon(1, "jitter = 0.0");
+        // same seed, same blocks and mesh; another seed, other blocks
+        assert_eq!(a.polygons, again.polygons, "{geo}");
+        assert_eq!(a.mesh, again.mesh, "{geo}");
+        assert_ne!(a.polygons, b.polygons, "{geo}");
+        assert_eq!(plain.stats.jittered_vertices, 0);
+        for x in [&a, &b] {
+            // most vertices move (every interior one, and those on the rectangle's straight sides but its
+            // corners and group points), and the triangulation keeps its triangles
+            assert!(
+                x.stats.jittered_vertices > plain.polygons.len() / 3,
+                "{geo}: {:?}",
+                x.stats
+            );
+            assert_eq!(x.polygons.len(), plain.polygons.len());
+            assert_eq!(x.stats.blocks, plain.stats.blocks);
+            // simple blocks that tile the specimen, interfaces on their boundaries only
+            let area = check_blocks_tile(x);
+            check_interfaces(x);
+            // no block-boundary segment below min_edge · d (gmsh's own triangulation is above it)
+            let bound = (0.15 * d).min(plain.stats.shortest_segment);
+            assert!(
+                x.stats.shortest_segment >= bound * (1.0 - 1e-9),
+                "{geo}: {:?} against {bound}",
+                x.stats
+            );
+            if geo.starts_with("ucs") {
+                assert!((area - W * H).abs() / (W * H) < 1e-9, "{area}");
+                for p in &x.mesh.coords {
+                    assert!(
+                        p[0] >= -1e-12 && p[0] <= W + 1e-12 && p[1] >= -1e-12 && p[1] <= H + 1e-12
+                    );
+                }
+                for (name, len) in [("bottom", W), ("top", W), ("left", H), ("right", H)] {
+                    assert!((curve_length(&x.mesh, name) - len).abs() < 1e-12, "{name}");
+                }
+                assert_eq!(point(&x.mesh, "left_mid"), [0.0, H / 2.0]);
+                assert_eq!(point(&x.mesh, "right_mid"), [W, H / 2.0]);
+                assert_eq!(point(&x.mesh, "bottom_centre"), [W / 2.0, 0.0]);
+            } else {
+                for g in ["top_jaw", "bottom_jaw", "free"] {
+                    let c = x.mesh.curves.iter().find(|c| c.name == g).unwrap();
+                    for &v in c.edges.iter().flatten() {
+                        let p = x.mesh.coords[v];
+                        assert!((p[0].hypot(p[1]) - R).abs() < 1e-12, "{g} {p:?}");
+                    }
+                }
+                for p in &x.mesh.coords {
+                    assert!(p[0].hypot(p[1]) <= R * (1.0 + 1e-12), "{p:?}");
+                }
+                let jaw = curve_length(&x.mesh, "top_jaw");
+                assert!(
+                    (jaw - 2.0 * R * (6f64).to_radians()).abs() < 1e-3 * jaw,
+                    "{jaw}"
+                );
+                assert_eq!(point(&x.mesh, "left"), [-R, 0.0]);
+                assert_eq!(point(&x.mesh, "top"), [0.0, R]);
+            }
+        }
+        // the jitter moves a vertex by at most 0.3 d: match every block triangle to its unjittered one
+        for (p, q) in a.polygons.iter().zip(&plain.polygons) {
+            for (u, v) in p.iter().zip(q) {
+                assert!(geom::dist(*u, *v) <= 0.3 * d * (1.0 + 1e-12), "{geo}");
+            }
+        }
+    }
+}
+
 #[test]
 fn the_same_seed_gives_the_same_blocks_and_size_refines_inside_them() {
     let c = case(
@@ -396,6 +480,16 @@ fn bad_blocks_tables_give_clear_errors() {
         .contains("`blocks.size`: must be a positive block diameter"));
     assert!(msg("type = \"voronoi\"\nsize = 1e-3\nmin_edge = 0.9").contains("`blocks.min_edge`"));
     assert!(msg("type = \"voronoi\"\nsize = 1e-3\ncolour = 1").contains("unknown field `colour`"));
+    for bad in ["-0.1", "0.6", "nan"] {
+        let e = msg(&format!("type = \"trigon\"\nsize = 1e-3\njitter = {bad}"));
+        assert!(e.contains("`blocks.jitter`: must lie in [0, 0.5]"), "{e}");
+    }
+    let e = msg("type = \"voronoi\"\nsize = 1e-3\njitter = 0.2");
+    assert!(
+        e.contains("`blocks.jitter`: applies to type = \"trigon\" only"),
+        "{e}"
+    );
+    assert!(parse("type = \"voronoi\"\nsize = 1e-3\njitter = 0.0").is_ok());
     // needing the specimen: larger than it, and an element size above the block size
     let big = case("ucs_specimen.geo", "type = \"voronoi\"\nsize = 0.05", 1e-2);
     let e = block_mesh(&big, big.blocks.as_ref().unwrap(), None, None)

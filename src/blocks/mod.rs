@@ -13,6 +13,7 @@ pub mod geom;
 pub mod hetero;
 pub mod remap;
 pub mod specimen;
+pub mod trigon;
 pub mod voronoi;
 
 pub use crate::case::blocks::{BlockKind, BlocksSpec, BLOCK_CURVE};
@@ -22,7 +23,6 @@ use crate::mesh::{gmsh::mesh_geo_limited, Mesh};
 use geom::Pt;
 use serde::Serialize;
 use specimen::{strip_physicals, Specimen};
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 /// What a block structure came out as.
@@ -41,6 +41,8 @@ pub struct BlockStats {
     /// Block edges collapsed and vertices moved off the boundary by the regularisation (Voronoi).
     pub collapsed_edges: usize,
     pub moved_vertices: usize,
+    /// Trigon: triangulation vertices moved by the seeded jitter (`[blocks] jitter`).
+    pub jittered_vertices: usize,
     /// Block-boundary segments (block edges between junctions) and the shortest one's length (m).
     pub segments: usize,
     pub shortest_segment: f64,
@@ -126,6 +128,7 @@ pub fn block_mesh(
         ));
     }
     let stripped = strip_physicals(&text);
+    let mut jittered = 0;
     let (geo, polygons, seeds, collapsed, moved) = match spec.kind {
         BlockKind::Voronoi => {
             let g = voronoi::voronoi_blocks(
@@ -146,27 +149,23 @@ pub fn block_mesh(
             )
         }
         BlockKind::Trigon => {
-            // triangles of mean area π d²/4: an equilateral side of d √(π/√3) to start with, then the
-            // side rescaled by the square root of the count ratio (gmsh's triangles come out smaller than
-            // equilateral ones of its size), at most three times, until the count is within 5 %
-            let mut side = d * (std::f64::consts::PI / 3f64.sqrt()).sqrt();
-            let mut tri =
-                mesh_geo_limited(&geo_path, Some(side), Some(spec.seed), &limits).map_err(gmsh)?;
-            for _ in 0..3 {
-                let ratio = tri.triangles.len() as f64 / n as f64;
-                if (ratio - 1.0).abs() <= 0.05 {
-                    break;
-                }
-                side *= ratio.sqrt();
-                tri = mesh_geo_limited(&geo_path, Some(side), Some(spec.seed), &limits)
-                    .map_err(gmsh)?;
-            }
-            let (pts, edges) = interior_edges(&tri);
+            let tri = trigon::calibrated_triangulation(&geo_path, d, n, spec.seed, &limits)
+                .map_err(gmsh)?;
+            let j = trigon::jitter(
+                &tri,
+                &specimen.pinned_points(),
+                1e-9 * d,
+                spec.trigon_jitter() * d,
+                spec.min_edge * d,
+                spec.seed,
+            );
+            let (pts, edges) = trigon::interior_edges(&tri, &j.coords);
             let polys = tri
                 .triangles
                 .iter()
-                .map(|t| t.map(|n| tri.coords[n]).to_vec())
+                .map(|t| t.map(|n| j.coords[n]).to_vec())
                 .collect();
+            jittered = j.interior_moved + j.boundary_moved;
             (
                 geo::trigon_geo(&stripped, &pts, &edges, h),
                 polys,
@@ -204,6 +203,7 @@ pub fn block_mesh(
         equivalent_diameter: (4.0 * area / (std::f64::consts::PI * blocks as f64)).sqrt(),
         collapsed_edges: collapsed,
         moved_vertices: moved,
+        jittered_vertices: jittered,
         segments: segs.count,
         shortest_segment: shortest,
     };
@@ -216,32 +216,4 @@ pub fn block_mesh(
         geo,
         stats,
     })
-}
-
-/// The interior edges of a triangulation (edges of two triangles) and the points they use.
-fn interior_edges(tri: &Mesh) -> (Vec<Pt>, Vec<(usize, usize)>) {
-    let mut uses: BTreeMap<(usize, usize), u8> = BTreeMap::new();
-    for t in &tri.triangles {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            *uses.entry((a.min(b), a.max(b))).or_insert(0) += 1;
-        }
-    }
-    let mut index: BTreeMap<usize, usize> = BTreeMap::new();
-    let mut pts = Vec::new();
-    let mut edges = Vec::new();
-    for (&(a, b), &n) in &uses {
-        if n != 2 {
-            continue;
-        }
-        let mut id = |v: usize| {
-            *index.entry(v).or_insert_with(|| {
-                pts.push(tri.coords[v]);
-                pts.len() - 1
-            })
-        };
-        let (ia, ib) = (id(a), id(b));
-        edges.push((ia, ib));
-    }
-    (pts, edges)
 }

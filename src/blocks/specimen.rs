@@ -121,6 +121,22 @@ impl Specimen {
         })
     }
 
+    /// The points a block vertex on the outline must not slide off: the physical points and the ends of
+    /// the physical curves (nodes of one segment of their curve), in group order.
+    pub fn pinned_points(&self) -> Vec<Pt> {
+        let mut out: Vec<Pt> = self.points.iter().flat_map(|(_, p)| p.clone()).collect();
+        for (_, segs) in &self.curves {
+            let mut uses: BTreeMap<(u64, u64), (Pt, u32)> = BTreeMap::new();
+            for p in segs.iter().flatten() {
+                uses.entry((p[0].to_bits(), p[1].to_bits()))
+                    .or_insert((*p, 0))
+                    .1 += 1;
+            }
+            out.extend(uses.values().filter(|u| u.1 == 1).map(|u| u.0));
+        }
+        out
+    }
+
     /// Largest extent of the bounding box (m).
     pub fn extent(&self) -> f64 {
         (self.bbox[2] - self.bbox[0]).max(self.bbox[3] - self.bbox[1])

@@ -49,6 +49,12 @@ pub struct BlocksSpec {
     /// interface segment, is shorter than about this length).
     #[serde(default = "default_min_edge")]
     pub min_edge: f64,
+    /// Trigon only: the seeded jitter of the triangulation's vertices, as a fraction of `size` (the radius
+    /// of the disc an interior vertex moves in; vertices on straight stretches of the outline slide along
+    /// it by up to as much). Absent: [`DEFAULT_JITTER`]; 0 keeps gmsh's triangulation as it is. Voronoi:
+    /// absent or 0 only.
+    #[serde(default)]
+    pub jitter: Option<f64>,
     /// E of every block multiplied by one seeded lognormal factor of mean 1 (all triangles of a block share
     /// it).
     #[serde(default)]
@@ -70,10 +76,24 @@ fn default_min_edge() -> f64 {
     0.15
 }
 
+/// The Trigon jitter when `jitter` is not given (a fraction of `size`).
+pub const DEFAULT_JITTER: f64 = 0.3;
+
+/// Largest accepted `jitter`: beyond it most draws would fold a block and be rejected.
+pub const MAX_JITTER: f64 = 0.5;
+
 /// Largest accepted `min_edge`: beyond it collapsing edges would merge whole blocks.
 pub const MAX_MIN_EDGE: f64 = 0.4;
 
 impl BlocksSpec {
+    /// The jitter of the Trigon vertices as a fraction of `size` (0 for Voronoi).
+    pub fn trigon_jitter(&self) -> f64 {
+        match self.kind {
+            BlockKind::Trigon => self.jitter.unwrap_or(DEFAULT_JITTER),
+            BlockKind::Voronoi => 0.0,
+        }
+    }
+
     /// Checks the values that do not need the specimen; `Err((key, message))` names the offending key.
     pub fn validate(&self) -> Result<(), (String, String)> {
         let err = |k: &str, m: String| Err((format!("blocks.{k}"), m));
@@ -91,6 +111,23 @@ impl BlocksSpec {
                     self.min_edge
                 ),
             );
+        }
+        if let Some(j) = self.jitter {
+            if !(j.is_finite() && (0.0..=MAX_JITTER).contains(&j)) {
+                return err(
+                    "jitter",
+                    format!("must lie in [0, {MAX_JITTER}] (a fraction of `size`), got {j}"),
+                );
+            }
+            if self.kind == BlockKind::Voronoi && j != 0.0 {
+                return err(
+                    "jitter",
+                    format!(
+                        "applies to type = \"trigon\" only (Voronoi: 0 or absent), got {j}; the \
+                         Voronoi regularity is `lloyd_iterations`"
+                    ),
+                );
+            }
         }
         if self.lloyd_iterations > 1000 {
             return err(
