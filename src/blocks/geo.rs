@@ -5,9 +5,10 @@
 //!
 //! - Voronoi: every cell is a plane surface (shared points and lines), `BooleanIntersection` with the
 //!   specimen trims the cells to it (exactly, curved boundary included), `BooleanFragments` glues them.
-//! - Trigon: the interior edges of gmsh's triangulation of the specimen at the block size are lines whose
-//!   ends are nodes on the specimen's boundary; `BooleanFragments` of the specimen with them cuts it into the
-//!   triangular blocks (whose boundary pieces follow the specimen's curves).
+//! - Trigon: the interior edges of gmsh's triangulation of the specimen at the block size (after the jitter
+//!   of [`super::trigon`]) are lines whose ends are nodes on the specimen's boundary; `BooleanFragments` of
+//!   the specimen with them cuts it into the triangular blocks (whose boundary pieces follow the specimen's
+//!   curves).
 
 use super::geom::Pt;
 use super::voronoi::Cells;

@@ -1,10 +1,11 @@
 //! Block structures apart from the finite element mesh (`[blocks]` of a case): the rock model's blocks
-//! (Voronoi cells or Trigon triangles of a mean diameter d) are cut out of the case's specimen `.geo`
-//! with gmsh's OpenCASCADE booleans, each block is meshed with triangles of size h ≤ d, and the block
-//! boundaries become the physical curve [`BLOCK_CURVE`] that `insert = { curves = ["block_boundaries"] }`
-//! laces with interfaces. The specimen's physical groups (platens, jaws, supports, monitor points) are
-//! kept, so every boundary condition of the case works unchanged. `--size` refines inside the blocks while
-//! the blocks stay fixed; `--seed` changes the mesh, `[blocks] seed` the blocks.
+//! (Voronoi cells, or Trigon triangles with a seeded jitter, of a mean diameter d) are cut out of the
+//! case's specimen `.geo` with gmsh's OpenCASCADE booleans, each block is meshed with triangles of size
+//! h ≤ d, and the block boundaries become the physical curve [`BLOCK_CURVE`] that
+//! `insert = { curves = ["block_boundaries"] }` laces with interfaces. The specimen's physical groups
+//! (platens, jaws, supports, monitor points) are kept, so every boundary condition of the case works
+//! unchanged. `--size` refines inside the blocks while the blocks stay fixed; `--seed` changes the mesh,
+//! `[blocks] seed` the blocks.
 //!
 //! Units: m. docs/case_reference.md documents the keys, docs/results_blocks.md the measured results.
 

@@ -10,7 +10,8 @@ use serde::{Deserialize, Serialize};
 pub enum BlockKind {
     /// Voronoi cells of seeded points (Poisson-disk, then Lloyd-relaxed towards a centroidal tessellation).
     Voronoi,
-    /// Delaunay triangles of the block size (UDEC's Trigon layout), from gmsh's triangulation of the specimen.
+    /// Delaunay triangles of the block size (UDEC's Trigon layout), from gmsh's triangulation of the specimen,
+    /// their vertices moved by a seeded jitter.
     Trigon,
 }
 
@@ -44,9 +45,10 @@ pub struct BlocksSpec {
     /// Poisson-disk cells, 10–30 give a nearly centroidal tessellation).
     #[serde(default = "default_lloyd")]
     pub lloyd_iterations: usize,
-    /// Voronoi only: block edges shorter than `min_edge · size` are collapsed to their midpoint, and block
+    /// Voronoi: block edges shorter than `min_edge · size` are collapsed to their midpoint, and block
     /// vertices closer than that to the specimen boundary are moved out of it (so no block edge, and no
-    /// interface segment, is shorter than about this length).
+    /// interface segment, is shorter than about this length). Trigon: the jitter keeps no move that leaves a
+    /// block triangle with an altitude below `min_edge · size`.
     #[serde(default = "default_min_edge")]
     pub min_edge: f64,
     /// Trigon only: the seeded jitter of the triangulation's vertices, as a fraction of `size` (the radius
@@ -79,7 +81,8 @@ fn default_min_edge() -> f64 {
 /// The Trigon jitter when `jitter` is not given (a fraction of `size`).
 pub const DEFAULT_JITTER: f64 = 0.3;
 
-/// Largest accepted `jitter`: beyond it most draws would fold a block and be rejected.
+/// Largest accepted `jitter`: half the block size, under half the altitude (≈ 1.17 d) of an equilateral
+/// triangle of the mean block area, so a vertex moves less than half way to the opposite side of its block.
 pub const MAX_JITTER: f64 = 0.5;
 
 /// Largest accepted `min_edge`: beyond it collapsing edges would merge whole blocks.
