@@ -10,7 +10,8 @@ use serde::{Deserialize, Serialize};
 pub enum BlockKind {
     /// Voronoi cells of seeded points (Poisson-disk, then Lloyd-relaxed towards a centroidal tessellation).
     Voronoi,
-    /// Delaunay triangles of the block size (UDEC's Trigon layout), from gmsh's triangulation of the specimen.
+    /// Delaunay triangles of the block size (UDEC's Trigon layout), from gmsh's triangulation of the specimen,
+    /// their vertices moved by a seeded jitter.
     Trigon,
 }
 
@@ -44,11 +45,18 @@ pub struct BlocksSpec {
     /// Poisson-disk cells, 10–30 give a nearly centroidal tessellation).
     #[serde(default = "default_lloyd")]
     pub lloyd_iterations: usize,
-    /// Voronoi only: block edges shorter than `min_edge · size` are collapsed to their midpoint, and block
+    /// Voronoi: block edges shorter than `min_edge · size` are collapsed to their midpoint, and block
     /// vertices closer than that to the specimen boundary are moved out of it (so no block edge, and no
-    /// interface segment, is shorter than about this length).
+    /// interface segment, is shorter than about this length). Trigon: the jitter keeps no move that leaves a
+    /// block triangle with an altitude below `min_edge · size`.
     #[serde(default = "default_min_edge")]
     pub min_edge: f64,
+    /// Trigon only: the seeded jitter of the triangulation's vertices, as a fraction of `size` (the radius
+    /// of the disc an interior vertex moves in; vertices on straight stretches of the outline slide along
+    /// it by up to as much). Absent: [`DEFAULT_JITTER`]; 0 keeps gmsh's triangulation as it is. Voronoi:
+    /// absent or 0 only.
+    #[serde(default)]
+    pub jitter: Option<f64>,
     /// E of every block multiplied by one seeded lognormal factor of mean 1 (all triangles of a block share
     /// it).
     #[serde(default)]
@@ -70,10 +78,25 @@ fn default_min_edge() -> f64 {
     0.15
 }
 
+/// The Trigon jitter when `jitter` is not given (a fraction of `size`).
+pub const DEFAULT_JITTER: f64 = 0.3;
+
+/// Largest accepted `jitter`: half the block size, under half the altitude (≈ 1.17 d) of an equilateral
+/// triangle of the mean block area, so a vertex moves less than half way to the opposite side of its block.
+pub const MAX_JITTER: f64 = 0.5;
+
 /// Largest accepted `min_edge`: beyond it collapsing edges would merge whole blocks.
 pub const MAX_MIN_EDGE: f64 = 0.4;
 
 impl BlocksSpec {
+    /// The jitter of the Trigon vertices as a fraction of `size` (0 for Voronoi).
+    pub fn trigon_jitter(&self) -> f64 {
+        match self.kind {
+            BlockKind::Trigon => self.jitter.unwrap_or(DEFAULT_JITTER),
+            BlockKind::Voronoi => 0.0,
+        }
+    }
+
     /// Checks the values that do not need the specimen; `Err((key, message))` names the offending key.
     pub fn validate(&self) -> Result<(), (String, String)> {
         let err = |k: &str, m: String| Err((format!("blocks.{k}"), m));
@@ -91,6 +114,23 @@ impl BlocksSpec {
                     self.min_edge
                 ),
             );
+        }
+        if let Some(j) = self.jitter {
+            if !(j.is_finite() && (0.0..=MAX_JITTER).contains(&j)) {
+                return err(
+                    "jitter",
+                    format!("must lie in [0, {MAX_JITTER}] (a fraction of `size`), got {j}"),
+                );
+            }
+            if self.kind == BlockKind::Voronoi && j != 0.0 {
+                return err(
+                    "jitter",
+                    format!(
+                        "applies to type = \"trigon\" only (Voronoi: 0 or absent), got {j}; the \
+                         Voronoi regularity is `lloyd_iterations`"
+                    ),
+                );
+            }
         }
         if self.lloyd_iterations > 1000 {
             return err(
