@@ -99,6 +99,18 @@ fn freedoms(tri: &Mesh, pinned: &[Pt], tol: f64) -> Vec<Freedom> {
         .collect()
 }
 
+/// A point drawn uniformly in the unit disc by rejection from the square [-1, 1)²: only additions and
+/// products, which IEEE arithmetic rounds the same on every machine (a polar draw would need `sin` and
+/// `cos`, whose last bit differs between maths libraries).
+fn in_unit_disc(rng: &mut impl Rng) -> Pt {
+    loop {
+        let (u, v) = (rng.gen_range(-1.0f64..1.0), rng.gen_range(-1.0f64..1.0));
+        if u * u + v * v < 1.0 {
+            return [u, v];
+        }
+    }
+}
+
 /// The smallest signed altitude of the triangles `tris` with vertex `v` at `at`.
 fn star_quality(tri: &Mesh, coords: &[Pt], tris: &[usize], v: usize, at: Pt) -> f64 {
     tris.iter()
@@ -145,10 +157,8 @@ pub fn jitter(
         for _ in 0..ATTEMPTS {
             let at = match freedom {
                 Freedom::Interior => {
-                    // uniform in the disc: radius ∝ √u
-                    let r = amplitude * rng.gen_range(0.0f64..1.0).sqrt();
-                    let phi = rng.gen_range(0.0..std::f64::consts::TAU);
-                    [x[0] + r * phi.cos(), x[1] + r * phi.sin()]
+                    let [u, v] = in_unit_disc(&mut rng);
+                    [x[0] + amplitude * u, x[1] + amplitude * v]
                 }
                 Freedom::Slide(p, q) => {
                     // on the line through the neighbours as a + s (b − a): a side parallel to an axis
@@ -259,6 +269,27 @@ mod tests {
             curves: vec![],
             points: vec![],
         }
+    }
+
+    #[test]
+    fn draws_in_the_unit_disc_are_uniform() {
+        // uniform in the disc: E[r²] = 1/2, E[u] = E[v] = 0, a quarter in each quadrant; 200 000 draws give
+        // standard errors of 6.5e-4 (r²), 1.1e-3 (u, v) and 9.7e-4 (quadrant shares): 5 of them allowed
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let n = 200_000;
+        let (mut r2, mut su, mut sv, mut first) = (0.0, 0.0, 0.0, 0usize);
+        for _ in 0..n {
+            let [u, v] = in_unit_disc(&mut rng);
+            assert!(u * u + v * v < 1.0);
+            r2 += u * u + v * v;
+            su += u;
+            sv += v;
+            first += usize::from(u > 0.0 && v > 0.0);
+        }
+        let nf = n as f64;
+        assert!((r2 / nf - 0.5).abs() < 5.0 * 6.5e-4, "{}", r2 / nf);
+        assert!((su / nf).abs() < 5.0 * 1.1e-3 && (sv / nf).abs() < 5.0 * 1.1e-3);
+        assert!((first as f64 / nf - 0.25).abs() < 5.0 * 9.7e-4, "{first}");
     }
 
     #[test]
