@@ -517,6 +517,17 @@ pub struct ControlSpec {
     /// iteration goes on, instead of failing the step (`solver::held`).
     #[serde(default)]
     pub release_held: bool,
+    /// After a held point is released (`release_held`), Newton's iteration starts afresh: its
+    /// stagnation test forgets the residuals before the release, and it gets `max_iterations` more
+    /// iterations (twice `max_iterations` at most in all).
+    #[serde(default)]
+    pub restart_after_release: bool,
+    /// Factor on the kick of a relaxation that follows a relaxation (the ordinary step between them
+    /// failed), as long as the last relaxation's damping work stayed below
+    /// `solver::path::RELAX_KICK_DAMPING_SHARE` of what it dissipated; 1 (the default): every kick is the
+    /// mode's cut-back size. ≥ 1.
+    #[serde(default = "default_kick_growth")]
+    pub relaxation_kick_growth: f64,
     /// Out-of-balance force (relative to the load) below which a relaxation has reached its equilibrium;
     /// default `loose_tolerance`.
     #[serde(default)]
@@ -534,6 +545,10 @@ impl ControlSpec {
     pub fn relaxation_end(&self) -> f64 {
         self.relaxation_tolerance.unwrap_or(self.loose_tolerance)
     }
+}
+
+fn default_kick_growth() -> f64 {
+    1.0
 }
 
 fn default_tolerance() -> f64 {
@@ -580,6 +595,8 @@ impl Default for ControlSpec {
             rescue: None,
             relaxed_equilibria: false,
             release_held: false,
+            restart_after_release: false,
+            relaxation_kick_growth: default_kick_growth(),
             relaxation_tolerance: None,
             chord_contraction: 0.0,
         }
@@ -1066,6 +1083,27 @@ impl Case {
                     "must lie in [0, 1) (0: a factorisation at every correction), got {}",
                     c.chord_contraction
                 ),
+            ));
+        }
+        if !(c.relaxation_kick_growth >= 1.0 && c.relaxation_kick_growth <= 16.0) {
+            return Err(self.invalid(
+                "control.relaxation_kick_growth",
+                format!(
+                    "must lie in [1, 16] (1: no growth), got {}",
+                    c.relaxation_kick_growth
+                ),
+            ));
+        }
+        if c.relaxation_kick_growth > 1.0 && !c.relaxation {
+            return Err(self.invalid(
+                "control.relaxation_kick_growth",
+                "grows the kick of relaxations, so it needs `relaxation = true`",
+            ));
+        }
+        if c.restart_after_release && !c.release_held {
+            return Err(self.invalid(
+                "control.restart_after_release",
+                "restarts Newton's iteration after a release of held points, so it needs `release_held = true`",
             ));
         }
         if c.relaxed_equilibria && !c.relaxation {

@@ -137,6 +137,8 @@ pub struct System<'m> {
     /// Release a held point that overshoots its strength surface at convergence and iterate on, instead of
     /// failing the step.
     pub release_held: bool,
+    /// After a release, the stagnation test starts afresh (its window held the residuals before it).
+    pub release_restarts: bool,
     /// Point releases over the run.
     pub points_released: usize,
     flips: Vec<[u8; 2]>,
@@ -221,6 +223,7 @@ impl<'m> System<'m> {
             n_held: 0,
             released: vec![[false; 2]; model.mesh.interfaces.len()],
             release_held: false,
+            release_restarts: false,
             points_released: 0,
             flips: vec![[0; 2]; model.mesh.interfaces.len()],
             piece_flips: vec![[0; 2]; model.mesh.interfaces.len()],
@@ -538,7 +541,10 @@ impl<'m> System<'m> {
         let mut delta_a = vec![0.0; n];
         let mut previous_points: Option<Vec<[PointResult; 2]>> = None;
         let mut chord = Chord::new(settings.chord_contraction);
-        for it in 0..=settings.max_iterations {
+        // the last iteration; after a release (`release_restarts`) the iteration restarts, within twice
+        // the budget
+        let mut limit = settings.max_iterations;
+        for it in 0..=2 * settings.max_iterations {
             if debug_points() && it >= 3 {
                 if let Some(prev) = &previous_points {
                     debug_switches(self.model, committed, prev, &state.points);
@@ -557,11 +563,15 @@ impl<'m> System<'m> {
                     self.release(committed, start, state, constraint, settings, kind)?
                 {
                     (rel, lin) = m;
+                    if self.release_restarts {
+                        history.clear();
+                        limit = (it + settings.max_iterations).min(2 * settings.max_iterations);
+                    }
                     continue;
                 }
                 return self.converged(state, it, false);
             }
-            if it == settings.max_iterations {
+            if it == limit {
                 if loose_ok(rel, &lin) {
                     return self.converged(state, it, true);
                 }
@@ -578,7 +588,7 @@ impl<'m> System<'m> {
                 }
             }
             history.push(rel);
-            if it >= 10 {
+            if it >= 10 && history.len() > 10 {
                 let old = history[history.len() - 6];
                 if rel > 0.9 * old && rel > 1e3 * settings.tolerance {
                     return Err(NewtonFailure::Stagnating(rel));
@@ -588,6 +598,10 @@ impl<'m> System<'m> {
                         self.release(committed, start, state, constraint, settings, kind)?
                     {
                         (rel, lin) = m;
+                        if self.release_restarts {
+                            history.clear();
+                            limit = (it + settings.max_iterations).min(2 * settings.max_iterations);
+                        }
                         continue;
                     }
                     return self.converged(state, it, true);

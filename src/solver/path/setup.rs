@@ -98,6 +98,7 @@ impl<'m, 'o> Runner<'m, 'o> {
         let (controls, mode) = controls(model, ctl, f_ref_norm)?;
         let mut system = System::new(model)?;
         system.release_held = ctl.release_held;
+        system.release_restarts = ctl.restart_after_release;
         let switching = Switching {
             mode,
             auto: ctl.mode == ControlMode::Auto,
