@@ -179,6 +179,7 @@ impl Runner<'_, '_> {
         self.counters.count(&converged);
         if !relaxing {
             self.relax.in_a_row = 0;
+            self.relax.last = None;
         }
         let mut rec = self.record(step, iterations, plan.size);
         // (`control.relaxed_equilibria`: the end of a relaxation is an equilibrium to the relaxation's

@@ -48,8 +48,9 @@ use switching::Switching;
 pub use accuracy::{JUMP_INCREMENT_RATIO, JUMP_UNRESOLVED_RATIO};
 pub use outcome::{Outcome, StopReason, StopRule};
 pub use relax::{
-    RelaxProgress, RELAX_AFTER_ATTEMPTS, RELAX_GAMMA_EASE, RELAX_GAMMA_MAX, RELAX_GAMMA_START,
-    RELAX_GAMMA_STIFFEN, RELAX_MAX_IN_A_ROW, RELAX_MAX_STEPS, RELAX_STALL_STEPS,
+    relaxation_kick, RelaxCycle, RelaxProgress, RELAX_AFTER_ATTEMPTS, RELAX_GAMMA_EASE,
+    RELAX_GAMMA_MAX, RELAX_GAMMA_START, RELAX_GAMMA_STIFFEN, RELAX_KICK_DAMPING_SHARE,
+    RELAX_MAX_IN_A_ROW, RELAX_MAX_STEPS, RELAX_STALL_STEPS,
 };
 pub use stop::STALL_STEPS;
 pub use switching::{default_dissipation_threshold, DISSIPATION_THRESHOLD_FRACTION};

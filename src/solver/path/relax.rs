@@ -42,6 +42,40 @@ pub const RELAX_MAX_STEPS: usize = 2000;
 /// relaxation on its way to an equilibrium keeps lowering it; one wandering between damped states does not.
 pub const RELAX_STALL_STEPS: usize = 200;
 
+/// With `control.relaxation_kick_growth` > 1: the kick of a relaxation that directly follows another one
+/// grows by that factor only while the other's damping work stayed at most this share of the energy its
+/// cracks dissipated (else it shrinks by the factor, never below the mode's cut-back size). Past the peak
+/// of a block disc the ordinary step after each relaxation can fail however small it is, and the path then
+/// advances only by the kicks; a kick held at the cut-back size (4e-7 m of lateral expansion) would take
+/// hundreds of such cycles, while a kick that is too large is absorbed by the damping.
+pub const RELAX_KICK_DAMPING_SHARE: f64 = 0.1;
+
+/// What a finished relaxation did: its kick (in the held mode's unit), and the damping work and the
+/// dissipation (J) from its start to its end.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RelaxCycle {
+    pub kick: f64,
+    pub damping: f64,
+    pub dissipated: f64,
+}
+
+/// The kick of a relaxation: the mode's cut-back size `base`, or, when it directly follows the relaxation
+/// `previous` and `growth` > 1, that one's kick × `growth` if its damping work stayed within
+/// [`RELAX_KICK_DAMPING_SHARE`] of its dissipation, else ÷ `growth`; never below `base`.
+pub fn relaxation_kick(base: f64, previous: Option<&RelaxCycle>, growth: f64) -> f64 {
+    match previous {
+        Some(c) if growth > 1.0 => {
+            let kick = if c.damping <= RELAX_KICK_DAMPING_SHARE * c.dissipated {
+                c.kick * growth
+            } else {
+                c.kick / growth
+            };
+            kick.max(base)
+        }
+        _ => base,
+    }
+}
+
 /// The out-of-balance record of one relaxation ([`RELAX_STALL_STEPS`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RelaxProgress {
@@ -89,6 +123,11 @@ pub(super) struct Relaxing {
     pub(super) origin: (f64, f64),
     /// Its out-of-balance record ([`RELAX_STALL_STEPS`]).
     pub(super) progress: RelaxProgress,
+    /// The damping work booked (J) where it started.
+    pub(super) origin_damping: f64,
+    /// Its kick, set by its first step; whether it directly follows another relaxation.
+    pub(super) kick: f64,
+    pub(super) follows: bool,
 }
 
 /// The relaxations of a run.
@@ -100,6 +139,8 @@ pub(super) struct Relaxations {
     pub(super) in_a_row: usize,
     /// Every relaxation step (and jump taken as one), in order.
     pub(super) steps: Vec<usize>,
+    /// The last relaxation, while no ordinary step has converged since it ended.
+    pub(super) last: Option<RelaxCycle>,
 }
 
 /// The control a relaxation holds: the failing mode's quantity when it is a displacement (the platen or
@@ -131,15 +172,23 @@ impl Runner<'_, '_> {
 
     /// The plan of the next relaxation step with damping `gamma`. The first step advances the control by
     /// the mode's increment as cut back by the failures (a structure relaxed from an equilibrium stays
-    /// there, however unstable; a large advance would be absorbed by the damping); the next ones hold it.
+    /// there, however unstable; a large advance would be absorbed by the damping), or by a grown kick
+    /// ([`relaxation_kick`]); the next ones hold it.
     /// The reported step size is the damping γ.
     pub(super) fn relaxation_plan(&mut self, step: usize, gamma: f64) -> Plan {
         let mode = self.relax_mode();
         if mode != self.switching.mode {
             self.switch_to(mode, step, "to relax the structure");
         }
-        let plan = if self.relax.current.as_ref().is_some_and(|r| r.steps == 0) {
-            self.plan_for(mode, self.sizes.get(mode))
+        let plan = if let Some(relax) = self.relax.current.as_mut().filter(|r| r.steps == 0) {
+            let previous = self.relax.last.as_ref().filter(|_| relax.follows);
+            relax.kick = relaxation_kick(
+                self.sizes.get(mode),
+                previous,
+                self.ctl.relaxation_kick_growth,
+            );
+            let kick = relax.kick;
+            self.plan_for(mode, kick)
         } else {
             Plan {
                 mode,
@@ -188,7 +237,11 @@ impl Runner<'_, '_> {
             self.observer.message(&format!(
                 "step {step}: relaxed to equilibrium after {steps} relaxation steps (out-of-balance {out:.2e})"
             ));
-            self.relax.current = None;
+            self.relax.last = self.relax.current.take().map(|r| RelaxCycle {
+                kick: r.kick,
+                damping: self.ledger.relaxation - r.origin_damping,
+                dissipated: self.ledger.dissipated - r.origin.1,
+            });
             // the relaxation's increment is no predictor for the next step
             self.last_increment = None;
             true
@@ -286,6 +339,9 @@ impl Runner<'_, '_> {
             steps: 0,
             origin: (self.state.lambda, self.ledger.dissipated),
             progress: RelaxProgress::default(),
+            origin_damping: self.ledger.relaxation,
+            kick: 0.0,
+            follows: after_relaxation,
         });
         Ok(true)
     }
@@ -311,6 +367,25 @@ mod tests {
             Mode::Displacement
         );
         assert_eq!(relax_mode(Mode::Load, Mode::Load), Mode::Load);
+    }
+
+    #[test]
+    fn a_kick_grows_through_cheap_cycles_and_shrinks_after_a_costly_one() {
+        let cycle = |kick, damping| RelaxCycle {
+            kick,
+            damping,
+            dissipated: 1.0,
+        };
+        // off, or no relaxation before: the cut-back size
+        assert_eq!(relaxation_kick(4e-7, Some(&cycle(1e-6, 0.0)), 1.0), 4e-7);
+        assert_eq!(relaxation_kick(4e-7, None, 2.0), 4e-7);
+        // damping within the share of the dissipation: twice the last kick
+        let k = relaxation_kick(4e-7, Some(&cycle(1e-6, RELAX_KICK_DAMPING_SHARE)), 2.0);
+        assert!((k - 2e-6).abs() < 1e-21, "{k}");
+        // beyond it: halved, never below the cut-back size
+        let k = relaxation_kick(4e-7, Some(&cycle(1e-6, 0.11)), 2.0);
+        assert!((k - 5e-7).abs() < 1e-21, "{k}");
+        assert_eq!(relaxation_kick(4e-7, Some(&cycle(6e-7, 0.5)), 2.0), 4e-7);
     }
 
     #[test]
