@@ -537,13 +537,10 @@ impl<'m> System<'m> {
         let (mut rel, mut lin) =
             self.measure(committed, start, state, constraint, settings, None, kind)?;
         let mut first = None;
-        let mut history: Vec<f64> = Vec::new();
+        let mut budget = Budget::new(settings.max_iterations);
         let mut delta_a = vec![0.0; n];
         let mut previous_points: Option<Vec<[PointResult; 2]>> = None;
         let mut chord = Chord::new(settings.chord_contraction);
-        // the last iteration; after a release (`release_restarts`) the iteration restarts, within twice
-        // the budget
-        let mut limit = settings.max_iterations;
         for it in 0..=2 * settings.max_iterations {
             if debug_points() && it >= 3 {
                 if let Some(prev) = &previous_points {
@@ -563,15 +560,12 @@ impl<'m> System<'m> {
                     self.release(committed, start, state, constraint, settings, kind)?
                 {
                     (rel, lin) = m;
-                    if self.release_restarts {
-                        history.clear();
-                        limit = (it + settings.max_iterations).min(2 * settings.max_iterations);
-                    }
+                    budget.restart(it, self.release_restarts);
                     continue;
                 }
                 return self.converged(state, it, false);
             }
-            if it == limit {
+            if it == budget.limit {
                 if loose_ok(rel, &lin) {
                     return self.converged(state, it, true);
                 }
@@ -587,9 +581,8 @@ impl<'m> System<'m> {
                     return Err(NewtonFailure::Diverging(rel / r1));
                 }
             }
-            history.push(rel);
-            if it >= 10 && history.len() > 10 {
-                let old = history[history.len() - 6];
+            budget.history.push(rel);
+            if let Some(old) = budget.window_start(it) {
                 if rel > 0.9 * old && rel > 1e3 * settings.tolerance {
                     return Err(NewtonFailure::Stagnating(rel));
                 }
@@ -598,10 +591,7 @@ impl<'m> System<'m> {
                         self.release(committed, start, state, constraint, settings, kind)?
                     {
                         (rel, lin) = m;
-                        if self.release_restarts {
-                            history.clear();
-                            limit = (it + settings.max_iterations).min(2 * settings.max_iterations);
-                        }
+                        budget.restart(it, self.release_restarts);
                         continue;
                     }
                     return self.converged(state, it, true);
@@ -893,6 +883,40 @@ fn damping_force_into(
     dx.extend(a.iter().zip(origin).map(|(a, o)| gamma * (a - o)));
     out.resize(pattern.n, 0.0);
     pattern.mul_vec(damping, dx, out);
+}
+
+/// The residuals of an iteration for its stagnation test, and its last iteration. After a release of held
+/// points with [`System::release_restarts`] both restart: the test forgets the residuals before the
+/// release, and the iteration gets `max_iterations` more (twice `max_iterations` in all at most).
+struct Budget {
+    history: Vec<f64>,
+    limit: usize,
+    max: usize,
+}
+
+impl Budget {
+    fn new(max: usize) -> Self {
+        Budget {
+            history: Vec::new(),
+            limit: max,
+            max,
+        }
+    }
+
+    /// The residual the stagnation test compares with at iteration `it` (6 iterations back), from the
+    /// 10th iteration of the step and the 11th residual since the last restart.
+    fn window_start(&self, it: usize) -> Option<f64> {
+        let n = self.history.len();
+        (it >= 10 && n > 10).then(|| self.history[n - 6])
+    }
+
+    /// After a release at iteration `it`, if `on`.
+    fn restart(&mut self, it: usize, on: bool) {
+        if on {
+            self.history.clear();
+            self.limit = (it + self.max).min(2 * self.max);
+        }
+    }
 }
 
 /// `CZFEM_DEBUG_POINTS=1` prints the points whose regime or trial branch changed between iterations (from
