@@ -7,6 +7,13 @@
 //! matrix value and every force entry gathers its terms from that buffer in the fixed order a serial pass
 //! over the points would add them (a gather map built once); only the energy sums are serial. Nothing is
 //! allocated per element or per iteration.
+//!
+//! [`Assembler::assemble_kept`] keeps the tangent values of its last call and gathers again only the
+//! values that a point whose tangent block changed (bit for bit) adds to: an elastic point's block is
+//! the same at every iterate (its stiffness and the frame), so from one iteration to the next only the
+//! blocks of the inelastic points, and of points that changed piece of the law, move. A value none of
+//! whose terms changed would be summed again from the same terms in the same order, so the kept value
+//! is the one a full gather would give, to the bit.
 
 use crate::element::triangle;
 use crate::law::gbk::{GbkResponse, GbkState, Regime, TrialBranch};
@@ -103,7 +110,30 @@ pub struct Assembler {
     force_terms: Gather,
     /// Per interface point (`2 i + k`): its force, tangent block and energies of the last assembly.
     point_terms: Vec<PointTerms>,
+    /// The tangent values of the last [`Assembler::assemble_kept`] call with a matrix, and per point the
+    /// tangent block they hold ([`Kept`]).
+    kept: Kept,
 }
+
+/// The tangent values [`Assembler::assemble_kept`] keeps between calls.
+struct Kept {
+    /// Bulk plus the interface terms of `blocks`, in pattern order; valid once `valid`.
+    values: Vec<f64>,
+    valid: bool,
+    /// Per point: the tangent block (`PointTerms::kg`) that `values` holds.
+    blocks: Vec<[f64; 4]>,
+    /// Per point: the matrix values its block adds to (`NONE` where a DOF is fixed).
+    entries: Vec<[u32; 16]>,
+    /// Per point: whether its block differs from `blocks` in the current call.
+    changed: Vec<bool>,
+    /// Marks of the values to gather again (one per value), and their list.
+    marked: Vec<bool>,
+    touched: Vec<u32>,
+}
+
+/// Above this share of the values to gather again, [`Assembler::assemble_kept`] gathers them all (in
+/// parallel, like [`Assembler::assemble`]) instead of one by one.
+const KEPT_FULL_SHARE: f64 = 0.125;
 
 /// The contribution of one interface point, computed in parallel before the gathers.
 #[derive(Clone, Copy, Debug, Default)]
@@ -145,6 +175,16 @@ impl Gather {
             next[t as usize] += 1;
         }
         Gather { ptr, slots, coefs }
+    }
+
+    /// `start + Σ coefficient · source(slot)` over the terms of target `t`, in their order (what
+    /// [`Self::add_into`] gives for `t` from `out[t] = start`).
+    fn sum(&self, t: usize, start: f64, source: impl Fn(u32) -> f64) -> f64 {
+        let mut o = start;
+        for p in self.ptr[t] as usize..self.ptr[t + 1] as usize {
+            o += self.coefs[p] * source(self.slots[p]);
+        }
+        o
     }
 
     /// `out[t] += Σ coefficient · source(slot)` over the terms of every `t`, in their order; parallel over
@@ -330,6 +370,16 @@ impl Assembler {
         }
         let bulk_full = NodeCsr::from_triplets(2 * mesh.coords.len(), triplets);
         let (value_terms, force_terms) = gathers(model, &pattern, &iface_pos);
+        let n_points = 2 * mesh.interfaces.len();
+        let kept = Kept {
+            values: vec![0.0; pattern.nnz()],
+            valid: false,
+            blocks: vec![[0.0; 4]; n_points],
+            entries: iface_pos.iter().flatten().copied().collect(),
+            changed: vec![false; n_points],
+            marked: vec![false; pattern.nnz()],
+            touched: Vec::new(),
+        };
         Ok(Assembler {
             pattern,
             bulk_values,
@@ -337,7 +387,8 @@ impl Assembler {
             bulk_full,
             value_terms,
             force_terms,
-            point_terms: vec![PointTerms::default(); 2 * mesh.interfaces.len()],
+            point_terms: vec![PointTerms::default(); n_points],
+            kept,
         })
     }
 
@@ -416,7 +467,7 @@ impl Assembler {
     /// Assembles the internal force on node DOFs (`f_full`, length 2 × nodes) and, if `values` is given,
     /// the tangent matrix values from the point results of [`Self::update_points`]; returns the energies.
     /// The result is the same to the bit as a serial pass adding the points in order, for any number of
-    /// threads (module documentation).
+    /// threads (module documentation). Every value is gathered (see [`Self::assemble_kept`]).
     pub fn assemble(
         &mut self,
         model: &Model,
@@ -425,17 +476,131 @@ impl Assembler {
         f_full: &mut [f64],
         values: Option<&mut [f64]>,
     ) -> Energies {
+        let energies = self.forces_and_terms(model, u, points, f_full, values.is_some());
+        let terms = &self.point_terms;
+        rayon::join(
+            || self.gather_forces(f_full),
+            || {
+                if let Some(v) = values {
+                    v.copy_from_slice(&self.bulk_values);
+                    self.value_terms
+                        .add_into(v, |slot| terms[slot as usize / 4].kg[slot as usize % 4]);
+                }
+            },
+        );
+        energies
+    }
+
+    /// [`Self::assemble`] into the tangent values the assembler keeps ([`Self::values`]), with `matrix`:
+    /// only the values that a point whose tangent block changed since the last call adds to are gathered
+    /// again (module documentation); the values are those of [`Self::assemble`] to the bit. Without
+    /// `matrix` the kept values stay those of the last call with one.
+    pub fn assemble_kept(
+        &mut self,
+        model: &Model,
+        u: &[f64],
+        points: &[[PointResult; 2]],
+        f_full: &mut [f64],
+        matrix: bool,
+    ) -> Energies {
+        let energies = self.forces_and_terms(model, u, points, f_full, matrix);
+        if !matrix {
+            self.gather_forces(f_full);
+            return energies;
+        }
+        let full = !self.kept.valid || self.mark_changed_values();
+        let (terms, kept) = (&self.point_terms, &mut self.kept);
+        let (value_terms, bulk_values) = (&self.value_terms, &self.bulk_values);
+        let force_terms = &self.force_terms;
+        rayon::join(
+            || force_terms.add_into(f_full, |slot| point_force(terms, slot)),
+            || {
+                let source = |slot: u32| terms[slot as usize / 4].kg[slot as usize % 4];
+                if full {
+                    kept.values.copy_from_slice(bulk_values);
+                    value_terms.add_into(&mut kept.values, source);
+                } else {
+                    for &q in &kept.touched {
+                        let q = q as usize;
+                        kept.values[q] = value_terms.sum(q, bulk_values[q], source);
+                        kept.marked[q] = false;
+                    }
+                }
+                kept.touched.clear();
+                // the unchanged blocks are the kept ones to the bit already
+                for ((b, t), _) in kept
+                    .blocks
+                    .iter_mut()
+                    .zip(terms)
+                    .zip(&kept.changed)
+                    .filter(|(_, c)| **c)
+                {
+                    *b = t.kg;
+                }
+                kept.valid = true;
+            },
+        );
+        energies
+    }
+
+    /// The tangent values of the last [`Self::assemble_kept`] call with a matrix (pattern order; zeros
+    /// before the first).
+    pub fn values(&self) -> &[f64] {
+        &self.kept.values
+    }
+
+    /// Marks the values that the points whose block changed add to (`kept.touched`); returns whether they
+    /// are so many that a full gather is cheaper (then nothing is marked).
+    fn mark_changed_values(&mut self) -> bool {
+        let kept = &mut self.kept;
+        let limit = (KEPT_FULL_SHARE * kept.values.len() as f64) as usize;
+        kept.touched.clear();
+        for (p, _) in kept.changed.iter().enumerate().filter(|(_, c)| **c) {
+            for &q in kept.entries[p].iter().filter(|&&q| q != NONE) {
+                if !kept.marked[q as usize] {
+                    kept.marked[q as usize] = true;
+                    kept.touched.push(q);
+                }
+            }
+            if kept.touched.len() > limit {
+                for &q in &kept.touched {
+                    kept.marked[q as usize] = false;
+                }
+                kept.touched.clear();
+                return true;
+            }
+        }
+        false
+    }
+
+    /// The bulk force into `f_full` side by side with every interface point's terms (and, with `matrix`,
+    /// which points' tangent blocks differ from the kept ones); returns the energies. The interface forces
+    /// are added by [`Self::gather_forces`].
+    fn forces_and_terms(
+        &mut self,
+        model: &Model,
+        u: &[f64],
+        points: &[[PointResult; 2]],
+        f_full: &mut [f64],
+        matrix: bool,
+    ) -> Energies {
         // Bulk: linear, f = K_bulk u over all node DOFs (parallel over rows), side by side with the
         // interface points' terms; energy ½ uᵀ K u.
-        let matrix = values.is_some();
-        let (bulk, terms) = (&self.bulk_full, &mut self.point_terms);
+        let (bulk, terms, kept) = (&self.bulk_full, &mut self.point_terms, &mut self.kept);
+        let (blocks, changed) = (&kept.blocks, &mut kept.changed);
         rayon::join(
             || bulk.mul_vec(u, f_full),
             || {
                 terms
                     .par_chunks_mut(2)
+                    .zip(changed.par_chunks_mut(2))
                     .enumerate()
-                    .for_each(|(i, t)| point_terms(model, i, &points[i], matrix, t))
+                    .for_each(|(i, (t, c))| {
+                        point_terms(model, i, &points[i], matrix, t);
+                        for k in 0..2 {
+                            c[k] = matrix && !same_bits(&t[k].kg, &blocks[2 * i + k]);
+                        }
+                    })
             },
         );
         // sequential: a parallel float sum is not bit-reproducible
@@ -448,21 +613,14 @@ impl Assembler {
             energies.interfaces += t.stored;
             energies.dissipation += t.dissipated;
         }
-        let terms = &self.point_terms;
-        rayon::join(
-            || {
-                self.force_terms
-                    .add_into(f_full, |slot| terms[slot as usize / 2].g[slot as usize % 2])
-            },
-            || {
-                if let Some(v) = values {
-                    v.copy_from_slice(&self.bulk_values);
-                    self.value_terms
-                        .add_into(v, |slot| terms[slot as usize / 4].kg[slot as usize % 4]);
-                }
-            },
-        );
         energies
+    }
+
+    /// Adds the interface points' forces of the last [`Self::forces_and_terms`] into `f_full`.
+    fn gather_forces(&self, f_full: &mut [f64]) {
+        let terms = &self.point_terms;
+        self.force_terms
+            .add_into(f_full, |slot| point_force(terms, slot));
     }
 
     /// Cauchy stress `(σ_xx, σ_yy, σ_xy)` (Pa) of every triangle.
@@ -480,6 +638,16 @@ impl Assembler {
             })
             .collect()
     }
+}
+
+/// Component `slot % 2` of the force of point `slot / 2`.
+fn point_force(terms: &[PointTerms], slot: u32) -> f64 {
+    terms[slot as usize / 2].g[slot as usize % 2]
+}
+
+/// Whether two tangent blocks are the same to the bit.
+fn same_bits(a: &[f64; 4], b: &[f64; 4]) -> bool {
+    a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 /// The force, tangent block (if `matrix`) and energies of the two points of interface `i`.
@@ -668,6 +836,53 @@ mod tests {
             assert_eq!(one.2.dissipation.to_bits(), other.2.dissipation.to_bits());
         }
         assert!(one.2.dissipation > 0.0 && one.1.iter().all(|v| v.is_finite()));
+    }
+
+    /// `points` with the tangent and traction of every `every`-th point changed (and one tangent entry
+    /// set to −0, which differs from +0 only in its bits).
+    fn changed(points: &[[PointResult; 2]], every: usize) -> Vec<[PointResult; 2]> {
+        let mut out = points.to_vec();
+        for (i, p) in out.iter_mut().enumerate().step_by(every) {
+            p[i % 2].response.tangent *= 0.5;
+            p[i % 2].response.tangent[(0, 1)] = 1e9;
+            p[i % 2].response.traction *= 0.25;
+        }
+        out[1][0].response.tangent[(1, 0)] = -0.0;
+        out
+    }
+
+    #[test]
+    fn the_kept_values_are_those_of_a_full_assembly_to_the_bit() {
+        let (model, u, points) = disc_and_points();
+        let mut kept = Assembler::new(&model).unwrap();
+        let full = |p: &[[PointResult; 2]]| {
+            let mut asm = Assembler::new(&model).unwrap();
+            let mut f = vec![0.0; 2 * model.nodes()];
+            let mut v = vec![f64::NAN; asm.nnz()];
+            let e = asm.assemble(&model, &u, p, &mut f, Some(&mut v));
+            (f, v, e)
+        };
+        let few = changed(&points, 97);
+        let many = changed(&points, 3);
+        // the first call gathers all; then few points change (one by one), many (all again), back to the
+        // first, and a call without a matrix in between keeps the values
+        for (step, p) in [&points, &few, &many, &points, &few]
+            .into_iter()
+            .enumerate()
+        {
+            let mut f = vec![0.0; 2 * model.nodes()];
+            if step == 4 {
+                let mut g = vec![0.0; 2 * model.nodes()];
+                kept.assemble_kept(&model, &u, &many, &mut g, false);
+            }
+            let e = kept.assemble_kept(&model, &u, p, &mut f, true);
+            let (f_ref, v_ref, e_ref) = full(p);
+            assert_eq!(bits(kept.values()), bits(&v_ref), "values, call {step}");
+            assert_eq!(bits(&f), bits(&f_ref), "force, call {step}");
+            assert_eq!(e, e_ref);
+        }
+        // the changes do change values (the test is not of unchanged values)
+        assert_ne!(bits(&full(&few).1), bits(&full(&points).1));
     }
 
     #[test]

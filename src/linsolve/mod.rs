@@ -27,6 +27,7 @@
 //! elimination tree side by side on rayon's threads once the work pays for it
 //! ([`frontal::PARALLEL_ELIMINATION_MIN_FLOPS`]); its factor is the same to the bit either way.
 
+mod backward;
 pub mod frontal;
 pub mod ordering;
 mod partial;
@@ -39,7 +40,6 @@ use faer::sparse::linalg::lu::{factorize_symbolic_lu, NumericLu, SymbolicLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{MatMut, Par, Side};
 use frontal::FrontalLu;
-use rayon::prelude::*;
 
 /// Errors of the linear solver.
 #[derive(Debug, thiserror::Error)]
@@ -213,6 +213,8 @@ pub struct LuSolver {
     factorised: Option<Factorisation>,
     /// Values of the last successful factorisation.
     last_values: Vec<f64>,
+    /// The right-hand sides of the last multifrontal solve, kept for its backward-error check.
+    rhs_copy: Vec<f64>,
     reused: usize,
     par: Par,
     /// The fill-reducing ordering of the Cholesky and multifrontal analyses (`None`: AMD).
@@ -305,6 +307,7 @@ impl LuSolver {
             cholesky_failed: false,
             factorised: None,
             last_values: Vec::new(),
+            rhs_copy: Vec::new(),
             reused: 0,
             par,
         };
@@ -510,7 +513,7 @@ impl LuSolver {
                 }
             }
             if let Some(frontal) = self.frontal.as_mut() {
-                self.norm_inf = self.pattern.row_sum_max(vals);
+                self.norm_inf = backward::row_sum_max(&self.pattern, &self.transpose, vals);
                 match frontal.factorize(vals) {
                     Ok(()) => return Ok(Factorisation::FrontalLu),
                     Err(frontal::FrontalError::ZeroPivot { .. }) => self.frontal_refusals += 1,
@@ -566,11 +569,17 @@ impl LuSolver {
             )));
         }
         if which == Factorisation::FrontalLu {
-            let b = rhs.to_vec();
-            self.solve_with(which, rhs, ncols)?;
-            if self.refine(&b, rhs, ncols)? <= BACKWARD_ERROR_LIMIT {
+            let mut b = std::mem::take(&mut self.rhs_copy);
+            b.clear();
+            b.extend_from_slice(rhs);
+            let checked = self
+                .solve_with(which, rhs, ncols)
+                .and_then(|()| self.refine(&b, rhs, ncols));
+            self.rhs_copy = b;
+            if checked? <= BACKWARD_ERROR_LIMIT {
                 return Ok(());
             }
+            let b = std::mem::take(&mut self.rhs_copy);
             // Unstable without pivoting across supernodes: faer's LU for this matrix.
             self.frontal_refusals += 1;
             let vals = std::mem::take(&mut self.last_values);
@@ -580,29 +589,43 @@ impl LuSolver {
             result?;
             self.factorised = Some(Factorisation::Lu);
             rhs.copy_from_slice(&b);
+            self.rhs_copy = b;
             return self.solve_with(Factorisation::Lu, rhs, ncols);
         }
         self.solve_with(which, rhs, ncols)
     }
 
     /// Iterative refinement of the multifrontal solutions `x` of `A x = b` (column-major, `ncols`
-    /// columns); returns the largest backward error left. The columns are independent and run side by side.
+    /// columns); returns the largest backward error left. All columns are checked in one pass over the
+    /// matrix ([`backward`]).
     fn refine(&mut self, b: &[f64], x: &mut [f64], ncols: usize) -> Result<f64, SolveError> {
         let n = self.pattern.n;
         if n == 0 {
             return Ok(0.0);
         }
-        let this = &*self;
-        let columns: Vec<Result<(f64, usize), SolveError>> = x[..n * ncols]
-            .par_chunks_mut(n)
-            .zip(b[..n * ncols].par_chunks(n))
-            .map(|(xc, bc)| this.refine_column(bc, xc))
-            .collect();
+        // every column's backward error in one pass over the matrix; the rare column above
+        // `REFINE_ABOVE` is refined (and its error measured again) by `refine_column`
+        let norms = backward::residual_norms(
+            &self.pattern,
+            &self.transpose,
+            &self.last_values,
+            b,
+            x,
+            ncols,
+        );
         let mut worst = 0.0f64;
-        for column in columns {
-            let (eta, refinements) = column?;
+        for (c, [r, xn, bn]) in norms.into_iter().enumerate() {
+            let mut eta = r / (self.norm_inf * xn + bn).max(f64::MIN_POSITIVE);
+            if !eta.is_finite() {
+                return Err(SolveError::NotFinite);
+            }
+            if eta > REFINE_ABOVE {
+                let (bc, xc) = (&b[c * n..(c + 1) * n], &mut x[c * n..(c + 1) * n]);
+                let (refined, refinements) = self.refine_column(bc, xc)?;
+                self.refinements += refinements;
+                eta = refined;
+            }
             worst = worst.max(eta);
-            self.refinements += refinements;
         }
         Ok(worst)
     }

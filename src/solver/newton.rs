@@ -112,7 +112,10 @@ pub struct System<'m> {
     pub model: &'m Model,
     pub assembler: Assembler,
     pub lu: LuSolver,
+    /// `K_T + γ C` of the last evaluation of a relaxation step with a matrix (`damped`); otherwise the
+    /// matrix is the assembler's tangent ([`Assembler::values`]).
     values: Vec<f64>,
+    damped: bool,
     /// Internal force on node DOFs at the last assembly.
     pub f_full: Vec<f64>,
     /// Displacements on node DOFs at the last assembly.
@@ -153,6 +156,10 @@ pub struct System<'m> {
     damping_scratch: (Vec<f64>, Vec<f64>),
     /// The linear system of the last iteration asked for by [`NewtonSettings::capture`].
     pub captured: Option<LinearSystem>,
+    /// Buffers reused by every iteration: the increment `a − a_start` of an evaluation, and the iterate
+    /// a correction starts from.
+    da: Vec<f64>,
+    base: State,
 }
 
 /// The kind of step [`System::iterate`] solves, passed with every call (the system keeps no step mode).
@@ -172,7 +179,7 @@ pub enum StepKind<'a> {
 }
 
 /// A trial (or converged) state.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct State {
     /// Equation unknowns (m).
     pub a: Vec<f64>,
@@ -184,6 +191,14 @@ pub struct State {
 }
 
 impl State {
+    /// Makes `self` a copy of `other`, reusing its buffers.
+    pub fn copy_from(&mut self, other: &State) {
+        self.a.clone_from(&other.a);
+        self.lambda = other.lambda;
+        self.points.clone_from(&other.points);
+        self.energies = other.energies;
+    }
+
     /// The undeformed state.
     pub fn zero(model: &Model) -> Self {
         State {
@@ -203,7 +218,8 @@ impl<'m> System<'m> {
         let n = model.dofs.n_eq;
         Ok(System {
             model,
-            values: vec![0.0; assembler.nnz()],
+            values: Vec::new(),
+            damped: false,
             assembler,
             lu,
             f_full: vec![0.0; 2 * model.nodes()],
@@ -229,6 +245,8 @@ impl<'m> System<'m> {
             damping: Vec::new(),
             damping_scratch: (Vec::new(), Vec::new()),
             captured: None,
+            da: Vec::new(),
+            base: State::default(),
         })
     }
 
@@ -280,14 +298,16 @@ impl<'m> System<'m> {
             rule,
             |i, p| super::secant::apply_one(i, p, previous, frozen),
         )?;
-        let values = if matrix {
-            Some(self.values.as_mut_slice())
-        } else {
-            None
-        };
-        state.energies =
-            self.assembler
-                .assemble(model, &self.u_full, &state.points, &mut self.f_full, values);
+        state.energies = self.assembler.assemble_kept(
+            model,
+            &self.u_full,
+            &state.points,
+            &mut self.f_full,
+            matrix,
+        );
+        if matrix {
+            self.damped = false;
+        }
         model.dofs.gather(&self.f_full, &mut self.f_int);
         if let StepKind::Relaxed { gamma, origin } = kind {
             // computed apart, then added: the force is the one `damping_force` reports, to the bit
@@ -306,10 +326,15 @@ impl<'m> System<'m> {
                 .for_each(|(f, d)| *f += d);
             if matrix {
                 let g = gamma;
-                self.values
-                    .iter_mut()
-                    .zip(&self.damping)
-                    .for_each(|(v, c)| *v += g * c);
+                self.values.clear();
+                self.values.extend(
+                    self.assembler
+                        .values()
+                        .iter()
+                        .zip(&self.damping)
+                        .map(|(v, c)| v + g * c),
+                );
+                self.damped = true;
             }
         }
         let (mut rr, mut ff) = (0.0, 0.0);
@@ -335,7 +360,12 @@ impl<'m> System<'m> {
     fn solve_bordered(&mut self, capture: bool) -> Result<(&[f64], &[f64]), NewtonFailure> {
         let t0 = std::time::Instant::now();
         let n = self.model.dofs.n_eq;
-        self.lu.factorize(&self.values)?;
+        let values = if self.damped {
+            &self.values
+        } else {
+            self.assembler.values()
+        };
+        self.lu.factorize(values)?;
         self.factorisations += 1;
         self.rhs[..n].copy_from_slice(&self.model.reference_load);
         self.rhs[n..].copy_from_slice(&self.residual);
@@ -350,7 +380,7 @@ impl<'m> System<'m> {
                 n,
                 col_ptr: pattern.col_ptr.clone(),
                 row_idx: pattern.row_idx.clone(),
-                values: self.values.clone(),
+                values: self.tangent_values().to_vec(),
                 rhs,
                 solution: self.rhs.clone(),
             });
@@ -377,7 +407,17 @@ impl<'m> System<'m> {
     /// Keeps the last assembled tangent as the damping `C` of relaxation steps: call it after assembling
     /// the initial, elastic tangent (symmetric positive definite).
     pub fn capture_damping(&mut self) {
-        self.damping = self.values.clone();
+        self.damping = self.tangent_values().to_vec();
+    }
+
+    /// The matrix of the last evaluation with one: the assembler's tangent, or `K_T + γ C` in a relaxation
+    /// step.
+    fn tangent_values(&self) -> &[f64] {
+        if self.damped {
+            &self.values
+        } else {
+            self.assembler.values()
+        }
     }
 
     /// Estimates the conditioning of the initial tangent (the one [`Self::capture_damping`] kept, still
@@ -497,12 +537,14 @@ impl<'m> System<'m> {
         if !rel.is_finite() || !scale.is_finite() {
             return Err(NewtonFailure::NotFinite);
         }
-        let da: Vec<f64> = state.a.iter().zip(&start.a).map(|(a, b)| a - b).collect();
+        self.da.clear();
+        self.da
+            .extend(state.a.iter().zip(&start.a).map(|(a, b)| a - b));
         let lin = constraint.linearise(
             self.model,
             &state.points,
             &state.a,
-            &da,
+            &self.da,
             state.lambda - start.lambda,
         );
         Ok((rel, lin))
@@ -602,8 +644,10 @@ impl<'m> System<'m> {
                 it > 0 && chord.reuse(),
                 &mut delta_a,
             )?;
-            // Backtracking along (δa, δλ).
-            let base = state.clone();
+            // Backtracking along (δa, δλ) from `base`, the iterate the correction starts from (in a
+            // buffer kept from the last iteration).
+            let mut base = std::mem::take(&mut self.base);
+            base.copy_from(state);
             let m0 = merit(rel, &lin);
             let mut best: Option<(f64, f64)> = None; // (merit, alpha)
             let mut alpha = 1.0;
@@ -672,6 +716,7 @@ impl<'m> System<'m> {
                 rel = r;
                 lin = l;
             }
+            self.base = base;
         }
         Err(NewtonFailure::MaxIterations(
             settings.max_iterations,

@@ -5,6 +5,8 @@ use crate::law::softening::Softening;
 use crate::law::spec::{CohesiveSpec, LawKind, OpenShear, DEFAULT_YIELD_TOLERANCE};
 use crate::law::LawError;
 
+use super::surface::Strength;
+
 /// The raw inputs, kept so that [`GbkParams::scaled`] can rebuild and re-validate.
 #[derive(Clone, Debug, PartialEq)]
 struct Inputs {
@@ -48,6 +50,9 @@ pub struct GbkParams {
     pub(crate) cap_possible: bool,
     /// κ where the cohesion law ends (m; ∞ for exponential).
     pub(crate) end_c: f64,
+    /// The strengths of the intact point, `strength(0)`: what every elastic check of an undamaged point
+    /// needs (most points of a run), computed once.
+    pub(crate) strength0: Strength,
 }
 
 fn require(name: &'static str, value: f64, ok: bool, requirement: &str) -> Result<(), LawError> {
@@ -209,7 +214,7 @@ impl GbkParams {
                 extra: "",
             });
         }
-        Ok(GbkParams {
+        let mut p = GbkParams {
             kn,
             ks,
             sigma_t0: i.sigma_t0,
@@ -227,7 +232,10 @@ impl GbkParams {
             cap_possible: g.cap_possible,
             end_c,
             inputs: i,
-        })
+            strength0: Strength::default(),
+        };
+        p.strength0 = p.strength_of(0.0);
+        Ok(p)
     }
 
     /// Normal stiffness k_n (Pa/m).

@@ -13,7 +13,7 @@ pub const OPEN_RAMP_SHIFT: f64 = 1e-12;
 pub const TENSION_END_ROUNDING: f64 = 1e-3;
 
 /// Strengths at one κ with their right-sided κ-derivatives (per m).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub(crate) struct Strength {
     /// Cohesion c (Pa) and dc/dκ.
     pub c: f64,
@@ -149,7 +149,16 @@ impl GbkParams {
         self.gamma(sigma, kappa, Flow::Dilatant).g
     }
 
+    /// The strengths at `κ` (Pa) with their slopes; at `κ = +0` the precomputed ones of the intact point.
     pub(crate) fn strength(&self, kappa: f64) -> Strength {
+        if kappa.to_bits() == 0 {
+            return self.strength0;
+        }
+        self.strength_of(kappa)
+    }
+
+    /// [`Self::strength`] computed from the softening laws.
+    pub(crate) fn strength_of(&self, kappa: f64) -> Strength {
         let s = self.softening;
         let c = s.value(self.c0, self.gf_ii, kappa);
         let dc = s.slope(self.c0, self.gf_ii, kappa);
@@ -300,6 +309,30 @@ mod tests {
         let mut s = CohesiveSpec::sr1();
         edit(&mut s);
         GbkParams::new(&s, 1e14, 1e14).unwrap()
+    }
+
+    #[test]
+    fn the_intact_strengths_kept_in_the_parameters_are_the_computed_ones_to_the_bit() {
+        for softening in Softening::ALL {
+            // with and without the tension cap (c0/μ below σt0), and a scaled (heterogeneous) interface
+            for c0 in [6e6, 1e6] {
+                let p = params(|s| {
+                    s.softening = softening;
+                    s.c0 = c0;
+                });
+                for p in [p.clone(), p.scaled(1.37).unwrap()] {
+                    let (kept, computed) = (p.strength(0.0), p.strength_of(0.0));
+                    let bits = |s: super::Strength| {
+                        [s.c, s.dc, s.ste, s.dste, s.a, s.da, s.mu].map(f64::to_bits)
+                    };
+                    assert_eq!(bits(kept), bits(computed), "{softening:?}, c0 {c0}");
+                    // any other κ, −0 included, is computed
+                    for kappa in [-0.0, 1e-300, 1e-7] {
+                        assert_eq!(bits(p.strength(kappa)), bits(p.strength_of(kappa)));
+                    }
+                }
+            }
+        }
     }
 
     #[test]
