@@ -113,6 +113,8 @@ pub struct Assembler {
     /// The tangent values of the last [`Assembler::assemble_kept`] call with a matrix, and per point the
     /// tangent block they hold ([`Kept`]).
     kept: Kept,
+    /// The bulk force on node DOFs of the last [`Assembler::assemble_kept`] (for its energy).
+    f_bulk: Vec<f64>,
 }
 
 /// The tangent values [`Assembler::assemble_kept`] keeps between calls.
@@ -187,6 +189,28 @@ impl Gather {
         o
     }
 
+    /// `out[t] = start(t) + Σ coefficient · source(slot)`, with `first[t] = start(t)`, in parallel over
+    /// the targets (as [`Self::add_into`] from `out[t] = start(t)`).
+    fn add_into_from(
+        &self,
+        out: &mut [f64],
+        first: &mut [f64],
+        start: impl Fn(usize) -> f64 + Sync,
+        source: impl Fn(u32) -> f64 + Sync,
+    ) {
+        const CHUNK: usize = 4096;
+        out.par_chunks_mut(CHUNK)
+            .zip(first.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(c, (chunk, firsts))| {
+                for (j, (o, f)) in chunk.iter_mut().zip(firsts.iter_mut()).enumerate() {
+                    let t = c * CHUNK + j;
+                    *f = start(t);
+                    *o = self.sum(t, *f, &source);
+                }
+            });
+    }
+
     /// `out[t] += Σ coefficient · source(slot)` over the terms of every `t`, in their order; parallel over
     /// the targets (each sum stays serial, so the bits do not depend on the thread count).
     fn add_into(&self, out: &mut [f64], source: impl Fn(u32) -> f64 + Sync) {
@@ -244,14 +268,19 @@ impl NodeCsr {
 
     /// `y = A x`, parallel over rows.
     fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
-        y.par_iter_mut().enumerate().for_each(|(r, yr)| {
-            let (lo, hi) = (self.row_ptr[r], self.row_ptr[r + 1]);
-            *yr = self.cols[lo..hi]
-                .iter()
-                .zip(&self.vals[lo..hi])
-                .map(|(&c, &v)| v * x[c as usize])
-                .sum();
-        });
+        y.par_iter_mut()
+            .enumerate()
+            .for_each(|(r, yr)| *yr = self.row_dot(r, x));
+    }
+
+    /// Row `r` of `A x`.
+    fn row_dot(&self, r: usize, x: &[f64]) -> f64 {
+        let (lo, hi) = (self.row_ptr[r], self.row_ptr[r + 1]);
+        self.cols[lo..hi]
+            .iter()
+            .zip(&self.vals[lo..hi])
+            .map(|(&c, &v)| v * x[c as usize])
+            .sum()
     }
 }
 
@@ -389,6 +418,7 @@ impl Assembler {
             force_terms,
             point_terms: vec![PointTerms::default(); n_points],
             kept,
+            f_bulk: vec![0.0; 2 * mesh.coords.len()],
         })
     }
 
@@ -427,41 +457,41 @@ impl Assembler {
         then: impl Fn(usize, &mut [PointResult; 2]) + Sync,
     ) -> Result<(), AssemblyError> {
         points.par_iter_mut().enumerate().try_for_each(|(i, out)| {
-            let f = &model.mesh.interfaces[i];
-            let frame = &model.frames[i];
-            let r = frame.rotation();
-            for k in 0..2 {
-                let (a, b) = (f.nodes[k], f.nodes[2 + k]);
-                let d = Vector2::new(u[2 * b] - u[2 * a], u[2 * b + 1] - u[2 * a + 1]);
-                let jump = r * d;
-                let law_error = |source| AssemblyError::Law {
-                    interface: i,
-                    point: k,
-                    source,
-                };
-                out[k] = if matches!(rule, PointRule::Held(h) if h[i][k]) {
-                    let (response, overshoot) = model.laws[i]
-                        .held_elastic(&committed[i][k], jump)
-                        .map_err(law_error)?;
-                    PointResult {
-                        response,
-                        jump,
-                        overshoot,
-                    }
-                } else {
-                    let response = model.laws[i]
-                        .update(&committed[i][k], jump)
-                        .map_err(law_error)?;
-                    PointResult {
-                        response,
-                        jump,
-                        overshoot: 0.0,
-                    }
-                };
-            }
+            update_interface(model, committed, u, i, out, rule)?;
             then(i, out);
             Ok(())
         })
+    }
+
+    /// [`Self::update_points_then`] and [`Self::assemble_kept`] in two parallel passes instead of three:
+    /// every interface's point terms are computed right after its law update (and `then`), and the bulk
+    /// force of every node DOF in the pass that gathers its interface forces. The same results to the bit.
+    #[allow(clippy::too_many_arguments)]
+    pub fn update_and_assemble_kept(
+        &mut self,
+        model: &Model,
+        committed: &[[GbkState; 2]],
+        u: &[f64],
+        points: &mut [[PointResult; 2]],
+        rule: PointRule<'_>,
+        then: impl Fn(usize, &mut [PointResult; 2]) + Sync,
+        f_full: &mut [f64],
+        matrix: bool,
+    ) -> Result<Energies, AssemblyError> {
+        let (terms, kept) = (&mut self.point_terms, &mut self.kept);
+        let (blocks, changed) = (&kept.blocks, &mut kept.changed);
+        points
+            .par_iter_mut()
+            .zip(terms.par_chunks_mut(2))
+            .zip(changed.par_chunks_mut(2))
+            .enumerate()
+            .try_for_each(|(i, ((out, t), c))| {
+                update_interface(model, committed, u, i, out, rule)?;
+                then(i, out);
+                interface_terms(model, i, out, matrix, t, c, blocks);
+                Ok::<(), AssemblyError>(())
+            })?;
+        Ok(self.finish_kept(u, f_full, matrix))
     }
 
     /// Assembles the internal force on node DOFs (`f_full`, length 2 × nodes) and, if `values` is given,
@@ -503,18 +533,37 @@ impl Assembler {
         f_full: &mut [f64],
         matrix: bool,
     ) -> Energies {
-        let energies = self.forces_and_terms(model, u, points, f_full, matrix);
-        if !matrix {
-            self.gather_forces(f_full);
-            return energies;
-        }
-        let full = !self.kept.valid || self.mark_changed_values();
+        let (terms, kept) = (&mut self.point_terms, &mut self.kept);
+        let (blocks, changed) = (&kept.blocks, &mut kept.changed);
+        terms
+            .par_chunks_mut(2)
+            .zip(changed.par_chunks_mut(2))
+            .enumerate()
+            .for_each(|(i, (t, c))| interface_terms(model, i, &points[i], matrix, t, c, blocks));
+        self.finish_kept(u, f_full, matrix)
+    }
+
+    /// The second half of [`Self::assemble_kept`], from the point terms: the bulk and interface forces of
+    /// every node DOF in one pass (the bulk row first, then the interface terms in their order, as
+    /// [`Self::assemble`] adds them), beside the values to gather again; then the energies.
+    fn finish_kept(&mut self, u: &[f64], f_full: &mut [f64], matrix: bool) -> Energies {
+        let full = matrix && (!self.kept.valid || self.mark_changed_values());
         let (terms, kept) = (&self.point_terms, &mut self.kept);
         let (value_terms, bulk_values) = (&self.value_terms, &self.bulk_values);
-        let force_terms = &self.force_terms;
+        let (force_terms, bulk, f_bulk) = (&self.force_terms, &self.bulk_full, &mut self.f_bulk);
         rayon::join(
-            || force_terms.add_into(f_full, |slot| point_force(terms, slot)),
             || {
+                force_terms.add_into_from(
+                    f_full,
+                    f_bulk,
+                    |t| bulk.row_dot(t, u),
+                    |slot| point_force(terms, slot),
+                )
+            },
+            || {
+                if !matrix {
+                    return;
+                }
                 let source = |slot: u32| terms[slot as usize / 4].kg[slot as usize % 4];
                 if full {
                     kept.values.copy_from_slice(bulk_values);
@@ -540,7 +589,7 @@ impl Assembler {
                 kept.valid = true;
             },
         );
-        energies
+        energies(u, &self.f_bulk, &self.point_terms)
     }
 
     /// The tangent values of the last [`Self::assemble_kept`] call with a matrix (pattern order; zeros
@@ -573,9 +622,8 @@ impl Assembler {
         false
     }
 
-    /// The bulk force into `f_full` side by side with every interface point's terms (and, with `matrix`,
-    /// which points' tangent blocks differ from the kept ones); returns the energies. The interface forces
-    /// are added by [`Self::gather_forces`].
+    /// The bulk force into `f_full` side by side with every interface point's terms; returns the
+    /// energies. The interface forces are added by [`Self::gather_forces`].
     fn forces_and_terms(
         &mut self,
         model: &Model,
@@ -586,34 +634,17 @@ impl Assembler {
     ) -> Energies {
         // Bulk: linear, f = K_bulk u over all node DOFs (parallel over rows), side by side with the
         // interface points' terms; energy ½ uᵀ K u.
-        let (bulk, terms, kept) = (&self.bulk_full, &mut self.point_terms, &mut self.kept);
-        let (blocks, changed) = (&kept.blocks, &mut kept.changed);
+        let (bulk, terms) = (&self.bulk_full, &mut self.point_terms);
         rayon::join(
             || bulk.mul_vec(u, f_full),
             || {
                 terms
                     .par_chunks_mut(2)
-                    .zip(changed.par_chunks_mut(2))
                     .enumerate()
-                    .for_each(|(i, (t, c))| {
-                        point_terms(model, i, &points[i], matrix, t);
-                        for k in 0..2 {
-                            c[k] = matrix && !same_bits(&t[k].kg, &blocks[2 * i + k]);
-                        }
-                    })
+                    .for_each(|(i, t)| point_terms(model, i, &points[i], matrix, t))
             },
         );
-        // sequential: a parallel float sum is not bit-reproducible
-        let bulk_energy = 0.5 * u.iter().zip(f_full.iter()).map(|(a, b)| a * b).sum::<f64>();
-        let mut energies = Energies {
-            bulk: bulk_energy,
-            ..Energies::default()
-        };
-        for t in &self.point_terms {
-            energies.interfaces += t.stored;
-            energies.dissipation += t.dissipated;
-        }
-        energies
+        energies(u, f_full, &self.point_terms)
     }
 
     /// Adds the interface points' forces of the last [`Self::forces_and_terms`] into `f_full`.
@@ -638,6 +669,81 @@ impl Assembler {
             })
             .collect()
     }
+}
+
+/// The law update of the two points of interface `i` at the node-DOF displacements `u`, by `rule`.
+fn update_interface(
+    model: &Model,
+    committed: &[[GbkState; 2]],
+    u: &[f64],
+    i: usize,
+    out: &mut [PointResult; 2],
+    rule: PointRule<'_>,
+) -> Result<(), AssemblyError> {
+    let f = &model.mesh.interfaces[i];
+    let r = model.frames[i].rotation();
+    for k in 0..2 {
+        let (a, b) = (f.nodes[k], f.nodes[2 + k]);
+        let d = Vector2::new(u[2 * b] - u[2 * a], u[2 * b + 1] - u[2 * a + 1]);
+        let jump = r * d;
+        let law_error = |source| AssemblyError::Law {
+            interface: i,
+            point: k,
+            source,
+        };
+        out[k] = if matches!(rule, PointRule::Held(h) if h[i][k]) {
+            let (response, overshoot) = model.laws[i]
+                .held_elastic(&committed[i][k], jump)
+                .map_err(law_error)?;
+            PointResult {
+                response,
+                jump,
+                overshoot,
+            }
+        } else {
+            let response = model.laws[i]
+                .update(&committed[i][k], jump)
+                .map_err(law_error)?;
+            PointResult {
+                response,
+                jump,
+                overshoot: 0.0,
+            }
+        };
+    }
+    Ok(())
+}
+
+/// [`point_terms`] of interface `i` into `t`, and into `c` whether (with `matrix`) each point's tangent
+/// block differs from the kept one in `blocks`.
+fn interface_terms(
+    model: &Model,
+    i: usize,
+    points: &[PointResult; 2],
+    matrix: bool,
+    t: &mut [PointTerms],
+    c: &mut [bool],
+    blocks: &[[f64; 4]],
+) {
+    point_terms(model, i, points, matrix, t);
+    for k in 0..2 {
+        c[k] = matrix && !same_bits(&t[k].kg, &blocks[2 * i + k]);
+    }
+}
+
+/// The energies of an assembly: `½ uᵀ f_bulk` and the sums of the point terms, summed sequentially (a
+/// parallel float sum is not bit-reproducible).
+fn energies(u: &[f64], f_bulk: &[f64], terms: &[PointTerms]) -> Energies {
+    let bulk = 0.5 * u.iter().zip(f_bulk.iter()).map(|(a, b)| a * b).sum::<f64>();
+    let mut energies = Energies {
+        bulk,
+        ..Energies::default()
+    };
+    for t in terms {
+        energies.interfaces += t.stored;
+        energies.dissipation += t.dissipated;
+    }
+    energies
 }
 
 /// Component `slot % 2` of the force of point `slot / 2`.
@@ -883,6 +989,26 @@ mod tests {
         }
         // the changes do change values (the test is not of unchanged values)
         assert_ne!(bits(&full(&few).1), bits(&full(&points).1));
+        // the law updates and the assembly in one pass: the same as the two apart
+        let committed = vec![[GbkState::default(); 2]; model.mesh.interfaces.len()];
+        let mut fused = vec![[PointResult::default(); 2]; model.mesh.interfaces.len()];
+        let mut f = vec![0.0; 2 * model.nodes()];
+        let e = kept
+            .update_and_assemble_kept(
+                &model,
+                &committed,
+                &u,
+                &mut fused,
+                PointRule::Implicit,
+                |_, _| {},
+                &mut f,
+                true,
+            )
+            .unwrap();
+        let (f_ref, v_ref, e_ref) = full(&points);
+        assert_eq!(bits(kept.values()), bits(&v_ref));
+        assert_eq!(bits(&f), bits(&f_ref));
+        assert_eq!(e, e_ref);
     }
 
     #[test]

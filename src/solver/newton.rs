@@ -290,21 +290,16 @@ impl<'m> System<'m> {
             PointRule::Implicit
         };
         let frozen = &self.frozen;
-        self.assembler.update_points_then(
+        state.energies = self.assembler.update_and_assemble_kept(
             model,
             committed,
             &self.u_full,
             &mut state.points,
             rule,
             |i, p| super::secant::apply_one(i, p, previous, frozen),
-        )?;
-        state.energies = self.assembler.assemble_kept(
-            model,
-            &self.u_full,
-            &state.points,
             &mut self.f_full,
             matrix,
-        );
+        )?;
         if matrix {
             self.damped = false;
         }
@@ -644,10 +639,8 @@ impl<'m> System<'m> {
                 it > 0 && chord.reuse(),
                 &mut delta_a,
             )?;
-            // Backtracking along (δa, δλ) from `base`, the iterate the correction starts from (in a
-            // buffer kept from the last iteration).
-            let mut base = std::mem::take(&mut self.base);
-            base.copy_from(state);
+            // Backtracking along (δa, δλ) from `base` (a buffer kept between iterations).
+            let base = self.take_base(state);
             let m0 = merit(rel, &lin);
             let mut best: Option<(f64, f64)> = None; // (merit, alpha)
             let mut alpha = 1.0;
@@ -790,6 +783,14 @@ impl System<'_> {
                 }
             }
         }
+    }
+
+    /// A copy of `state` in the buffer of the iterate a correction starts from (give it back to
+    /// `self.base` after the iteration; it is allocated again only if not).
+    fn take_base(&mut self, state: &State) -> State {
+        let mut base = std::mem::take(&mut self.base);
+        base.copy_from(state);
+        base
     }
 
     /// Clears the marks a step's iterations set on points (held, flip counts, frozen secants, released).

@@ -10,6 +10,7 @@
 
 pub mod params;
 mod return_map;
+mod strength;
 mod surface;
 mod trial;
 

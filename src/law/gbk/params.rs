@@ -5,7 +5,7 @@ use crate::law::softening::Softening;
 use crate::law::spec::{CohesiveSpec, LawKind, OpenShear, DEFAULT_YIELD_TOLERANCE};
 use crate::law::LawError;
 
-use super::surface::Strength;
+use super::strength::Strength;
 
 /// The raw inputs, kept so that [`GbkParams::scaled`] can rebuild and re-validate.
 #[derive(Clone, Debug, PartialEq)]
