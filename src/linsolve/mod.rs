@@ -27,7 +27,6 @@
 //! elimination tree side by side on rayon's threads once the work pays for it
 //! ([`frontal::PARALLEL_ELIMINATION_MIN_FLOPS`]); its factor is the same to the bit either way.
 
-mod backward;
 pub mod frontal;
 pub mod ordering;
 mod partial;
@@ -40,6 +39,7 @@ use faer::sparse::linalg::lu::{factorize_symbolic_lu, NumericLu, SymbolicLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{MatMut, Par, Side};
 use frontal::FrontalLu;
+use rayon::prelude::*;
 
 /// Errors of the linear solver.
 #[derive(Debug, thiserror::Error)]
@@ -513,7 +513,7 @@ impl LuSolver {
                 }
             }
             if let Some(frontal) = self.frontal.as_mut() {
-                self.norm_inf = backward::row_sum_max(&self.pattern, &self.transpose, vals);
+                self.norm_inf = self.pattern.row_sum_max(vals);
                 match frontal.factorize(vals) {
                     Ok(()) => return Ok(Factorisation::FrontalLu),
                     Err(frontal::FrontalError::ZeroPivot { .. }) => self.frontal_refusals += 1,
@@ -596,36 +596,23 @@ impl LuSolver {
     }
 
     /// Iterative refinement of the multifrontal solutions `x` of `A x = b` (column-major, `ncols`
-    /// columns); returns the largest backward error left. All columns are checked in one pass over the
-    /// matrix ([`backward`]).
+    /// columns); returns the largest backward error left. The columns are independent and run side by side.
     fn refine(&mut self, b: &[f64], x: &mut [f64], ncols: usize) -> Result<f64, SolveError> {
         let n = self.pattern.n;
         if n == 0 {
             return Ok(0.0);
         }
-        // every column's backward error in one pass over the matrix; the rare column above
-        // `REFINE_ABOVE` is refined (and its error measured again) by `refine_column`
-        let norms = backward::residual_norms(
-            &self.pattern,
-            &self.transpose,
-            &self.last_values,
-            b,
-            x,
-            ncols,
-        );
+        let this = &*self;
+        let columns: Vec<Result<(f64, usize), SolveError>> = x[..n * ncols]
+            .par_chunks_mut(n)
+            .zip(b[..n * ncols].par_chunks(n))
+            .map(|(xc, bc)| this.refine_column(bc, xc))
+            .collect();
         let mut worst = 0.0f64;
-        for (c, [r, xn, bn]) in norms.into_iter().enumerate() {
-            let mut eta = r / (self.norm_inf * xn + bn).max(f64::MIN_POSITIVE);
-            if !eta.is_finite() {
-                return Err(SolveError::NotFinite);
-            }
-            if eta > REFINE_ABOVE {
-                let (bc, xc) = (&b[c * n..(c + 1) * n], &mut x[c * n..(c + 1) * n]);
-                let (refined, refinements) = self.refine_column(bc, xc)?;
-                self.refinements += refinements;
-                eta = refined;
-            }
+        for column in columns {
+            let (eta, refinements) = column?;
             worst = worst.max(eta);
+            self.refinements += refinements;
         }
         Ok(worst)
     }
