@@ -213,6 +213,8 @@ pub struct LuSolver {
     factorised: Option<Factorisation>,
     /// Values of the last successful factorisation.
     last_values: Vec<f64>,
+    /// The right-hand sides of the last multifrontal solve, kept for its backward-error check.
+    rhs_copy: Vec<f64>,
     reused: usize,
     par: Par,
     /// The fill-reducing ordering of the Cholesky and multifrontal analyses (`None`: AMD).
@@ -305,6 +307,7 @@ impl LuSolver {
             cholesky_failed: false,
             factorised: None,
             last_values: Vec::new(),
+            rhs_copy: Vec::new(),
             reused: 0,
             par,
         };
@@ -566,11 +569,17 @@ impl LuSolver {
             )));
         }
         if which == Factorisation::FrontalLu {
-            let b = rhs.to_vec();
-            self.solve_with(which, rhs, ncols)?;
-            if self.refine(&b, rhs, ncols)? <= BACKWARD_ERROR_LIMIT {
+            let mut b = std::mem::take(&mut self.rhs_copy);
+            b.clear();
+            b.extend_from_slice(rhs);
+            let checked = self
+                .solve_with(which, rhs, ncols)
+                .and_then(|()| self.refine(&b, rhs, ncols));
+            self.rhs_copy = b;
+            if checked? <= BACKWARD_ERROR_LIMIT {
                 return Ok(());
             }
+            let b = std::mem::take(&mut self.rhs_copy);
             // Unstable without pivoting across supernodes: faer's LU for this matrix.
             self.frontal_refusals += 1;
             let vals = std::mem::take(&mut self.last_values);
@@ -580,6 +589,7 @@ impl LuSolver {
             result?;
             self.factorised = Some(Factorisation::Lu);
             rhs.copy_from_slice(&b);
+            self.rhs_copy = b;
             return self.solve_with(Factorisation::Lu, rhs, ncols);
         }
         self.solve_with(which, rhs, ncols)

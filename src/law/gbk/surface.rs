@@ -12,38 +12,7 @@ pub const OPEN_RAMP_SHIFT: f64 = 1e-12;
 /// Fraction of the tensile softening curve, at its end, rounded to a quadratic (see `GbkParams::tension`).
 pub const TENSION_END_ROUNDING: f64 = 1e-3;
 
-/// Strengths at one κ with their right-sided κ-derivatives (per m).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Strength {
-    /// Cohesion c (Pa) and dc/dκ.
-    pub c: f64,
-    pub dc: f64,
-    /// Effective tensile strength σt_e = min(σt, c/μ) (Pa) and its slope.
-    pub ste: f64,
-    pub dste: f64,
-    /// Hyperbola parameter a = c − μσt_e ≥ 0 (Pa) and its slope; both exactly 0 when the cap acts.
-    pub a: f64,
-    pub da: f64,
-    /// μ = tan φ.
-    pub mu: f64,
-}
-
-impl Strength {
-    /// Shear strength at σ = 0: `τ0 = sqrt(c² − a²) = sqrt(μσt_e (c + a))` (Pa), in the second form, which
-    /// does not cancel when σt_e ≪ c.
-    pub fn tau0(&self) -> f64 {
-        (self.mu * self.ste * (self.c + self.a)).max(0.0).sqrt()
-    }
-    /// dτ0/dκ = μ(σt_e c′ + σt_e′ a)/τ0 (right-sided; 0 where τ0 = 0).
-    pub fn dtau0(&self) -> f64 {
-        let t0 = self.tau0();
-        if t0 > 0.0 {
-            self.mu * (self.ste * self.dc + self.dste * self.a) / t0
-        } else {
-            0.0
-        }
-    }
-}
+pub(crate) use super::strength::Strength;
 
 /// Flow rule used by a return.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -149,7 +118,16 @@ impl GbkParams {
         self.gamma(sigma, kappa, Flow::Dilatant).g
     }
 
+    /// The strengths at `κ` (Pa) with their slopes; at `κ = +0` the precomputed ones of the intact point.
     pub(crate) fn strength(&self, kappa: f64) -> Strength {
+        if kappa.to_bits() == 0 {
+            return self.strength0;
+        }
+        self.strength_of(kappa)
+    }
+
+    /// [`Self::strength`] computed from the softening laws.
+    pub(crate) fn strength_of(&self, kappa: f64) -> Strength {
         let s = self.softening;
         let c = s.value(self.c0, self.gf_ii, kappa);
         let dc = s.slope(self.c0, self.gf_ii, kappa);
@@ -300,6 +278,30 @@ mod tests {
         let mut s = CohesiveSpec::sr1();
         edit(&mut s);
         GbkParams::new(&s, 1e14, 1e14).unwrap()
+    }
+
+    #[test]
+    fn the_intact_strengths_kept_in_the_parameters_are_the_computed_ones_to_the_bit() {
+        for softening in Softening::ALL {
+            // with and without the tension cap (c0/μ below σt0), and a scaled (heterogeneous) interface
+            for c0 in [6e6, 1e6] {
+                let p = params(|s| {
+                    s.softening = softening;
+                    s.c0 = c0;
+                });
+                for p in [p.clone(), p.scaled(1.37).unwrap()] {
+                    let (kept, computed) = (p.strength(0.0), p.strength_of(0.0));
+                    let bits = |s: super::Strength| {
+                        [s.c, s.dc, s.ste, s.dste, s.a, s.da, s.mu].map(f64::to_bits)
+                    };
+                    assert_eq!(bits(kept), bits(computed), "{softening:?}, c0 {c0}");
+                    // any other κ, −0 included, is computed
+                    for kappa in [-0.0, 1e-300, 1e-7] {
+                        assert_eq!(bits(p.strength(kappa)), bits(p.strength_of(kappa)));
+                    }
+                }
+            }
+        }
     }
 
     #[test]
