@@ -579,14 +579,13 @@ impl<'m> System<'m> {
         let mut previous_points: Option<Vec<[PointResult; 2]>> = None;
         let mut chord = Chord::new(settings.chord_contraction);
         for it in 0..=2 * settings.max_iterations {
-            if debug_points() && it >= 3 {
-                if let Some(prev) = &previous_points {
-                    debug_switches(self.model, committed, prev, &state.points);
-                }
-            }
-            if debug_points() {
-                previous_points = Some(state.points.clone());
-            }
+            trace_switches(
+                self.model,
+                committed,
+                &mut previous_points,
+                &state.points,
+                it,
+            );
             let g_ok = lin.g.abs() <= settings.tolerance * lin.scale.max(f64::MIN_POSITIVE)
                 || lin.g == 0.0;
             if debug_enabled() {
@@ -971,6 +970,24 @@ impl Budget {
 fn debug_points() -> bool {
     static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *ON.get_or_init(|| std::env::var_os("CZFEM_DEBUG_POINTS").is_some())
+}
+
+/// With `CZFEM_DEBUG_POINTS`: the switches since the previous iterate (from the third on), then keeps
+/// this iterate's points for the next call.
+fn trace_switches(
+    model: &Model,
+    committed: &[[GbkState; 2]],
+    previous: &mut Option<Vec<[PointResult; 2]>>,
+    points: &[[PointResult; 2]],
+    it: usize,
+) {
+    if !debug_points() {
+        return;
+    }
+    if let (true, Some(prev)) = (it >= 3, previous.as_deref()) {
+        debug_switches(model, committed, prev, points);
+    }
+    *previous = Some(points.to_vec());
 }
 
 fn debug_switches(
